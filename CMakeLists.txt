@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.25)
+project(comac VERSION 0.1.0 LANGUAGES C CXX)
+
+# ---- options ---------------------------------------------------------------
+option(COMAC_NATIVE "Compile for this machine's CPU (-march=native)" ON)
+set(COMAC_MARCH "" CACHE STRING "A -march for a target device when COMAC_NATIVE is OFF (empty: portable x86-64)")
+option(COMAC_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(COMAC_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+option(COMAC_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+set(COMAC_TEST_SCOPE "all" CACHE STRING "Which test suites to build: all, or kernels (tensor + kernels only)")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# Release: -O3, and never -ffast-math (the kernels rely on IEEE semantics for NaN guards).
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+if(COMAC_NATIVE)
+  set(COMAC_ARCH_FLAGS -march=native)
+  set(COMAC_ARCH_NAME "native")
+elseif(COMAC_MARCH)
+  set(COMAC_ARCH_FLAGS -march=${COMAC_MARCH})
+  set(COMAC_ARCH_NAME "${COMAC_MARCH}")
+else()
+  set(COMAC_ARCH_FLAGS -march=x86-64)
+  set(COMAC_ARCH_NAME "x86-64 (portable, SSE2)")
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Threads REQUIRED)
+find_package(PNG REQUIRED)
+
+# Flags every comac target shares (kept off the exported interface except the arch flag).
+add_library(comac_build_flags INTERFACE)
+target_compile_options(comac_build_flags INTERFACE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized ${COMAC_ARCH_FLAGS})
+if(COMAC_SANITIZE)
+  target_compile_options(comac_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(comac_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+target_compile_definitions(comac_build_flags INTERFACE COMAC_ARCH_NAME="${COMAC_ARCH_NAME}"
+  COMAC_VERSION="${PROJECT_VERSION}")
+set_target_properties(comac_build_flags PROPERTIES EXPORT_NAME build_flags)
+
+include(cmake/comac_library.cmake)
+
+# ---- the layers, each one library, imports pointing down only ---------------
+add_subdirectory(tensor)
+add_subdirectory(kernels)
+add_subdirectory(sparse_conv)
+add_subdirectory(autograd)
+add_subdirectory(comac)
+
+if(COMAC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(COMAC_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+# ---- install as a CMake package: find_package(comac) -> comac::comac --------
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS comac_tensor comac_kernels comac_sparse_conv comac_autograd comac_lib
+        EXPORT comacTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS comac_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+foreach(layer tensor kernels sparse_conv autograd comac)
+  install(DIRECTORY ${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/comac/${layer}
+          FILES_MATCHING PATTERN "*.h")
+endforeach()
+install(EXPORT comacTargets NAMESPACE comac:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comac)
+configure_package_config_file(cmake/comacConfig.cmake.in ${CMAKE_BINARY_DIR}/comacConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comac)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/comacConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/comacConfig.cmake ${CMAKE_BINARY_DIR}/comacConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comac)

@@ -1,0 +1,1 @@
+comac_add_layer(comac_autograd DEPS comac_sparse_conv)

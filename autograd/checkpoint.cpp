@@ -1,0 +1,284 @@
+#include "autograd/checkpoint.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "tensor/error.h"
+
+namespace comac::ag {
+
+namespace {
+constexpr char kMagic[8] = {'C', 'O', 'M', 'A', 'C', 'C', 'K', 'P'};
+
+template <class T>
+void put_pod(std::string& s, T v) {
+  s.append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+
+// Bounds-checked reader over a loaded file.
+class Reader {
+ public:
+  Reader(const std::string& bytes, size_t end, const std::string& path) : b_(bytes), end_(end), path_(path) {}
+  template <class T>
+  T pod(const char* what) {
+    need(sizeof(T), what);
+    T v;
+    std::memcpy(&v, b_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return v;
+  }
+  std::string bytes(size_t n, const char* what) {
+    need(n, what);
+    std::string s = b_.substr(pos_, n);
+    pos_ += n;
+    return s;
+  }
+  void copy(void* dst, size_t n, const std::string& what) {
+    need(n, what.c_str());
+    std::memcpy(dst, b_.data() + pos_, n);
+    pos_ += n;
+  }
+  size_t pos() const { return pos_; }
+
+ private:
+  void need(size_t n, const char* what) {
+    COMAC_CHECK(n <= end_ - pos_, "checkpoint ", path_, ": truncated while reading ", what, " at byte ", pos_);
+  }
+  const std::string& b_;
+  size_t end_, pos_ = 0;
+  const std::string& path_;
+};
+}  // namespace
+
+uint64_t checksum64(const void* data, size_t n) {
+  const unsigned char* p = static_cast<const unsigned char*>(data);
+  uint64_t h = 0xcbf29ce484222325ull;
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    uint64_t w;
+    std::memcpy(&w, p + i, 8);
+    h = (h ^ w) * 0x100000001b3ull;
+    h ^= h >> 29;
+  }
+  for (; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
+  return h ^ (h >> 32);
+}
+
+void Checkpoint::put(const std::string& name, const Tensor& t) {
+  for (auto& nt : floats_)
+    if (nt.name == name) {
+      nt.value = t.clone();
+      return;
+    }
+  floats_.push_back({name, t.clone()});
+}
+
+void Checkpoint::put_long(const std::string& name, const LongTensor& t) {
+  for (auto& nt : longs_)
+    if (nt.first == name) {
+      nt.second = t.clone();
+      return;
+    }
+  longs_.push_back({name, t.clone()});
+}
+
+bool Checkpoint::has(const std::string& name) const {
+  for (auto& nt : floats_)
+    if (nt.name == name) return true;
+  return false;
+}
+
+bool Checkpoint::has_long(const std::string& name) const {
+  for (auto& nt : longs_)
+    if (nt.first == name) return true;
+  return false;
+}
+
+std::string Checkpoint::where() const { return source_.empty() ? "checkpoint" : "checkpoint " + source_; }
+
+const Tensor& Checkpoint::get(const std::string& name) const {
+  for (auto& nt : floats_)
+    if (nt.name == name) return nt.value;
+  throw Error(str(where(), ": no tensor '", name, "'"));
+}
+
+const LongTensor& Checkpoint::get_long(const std::string& name) const {
+  for (auto& nt : longs_)
+    if (nt.first == name) return nt.second;
+  throw Error(str(where(), ": no int64 tensor '", name, "'"));
+}
+
+const std::string& Checkpoint::meta(const std::string& key) const {
+  auto it = meta_.find(key);
+  COMAC_CHECK(it != meta_.end(), where(), ": no metadata '", key, "'");
+  return it->second;
+}
+
+const Tensor& Checkpoint::get(const std::string& name, const Shape& shape) const {
+  const Tensor& t = get(name);
+  COMAC_CHECK(t.shape() == shape, where(), ": tensor '", name, "' has shape ", t.shape().str(), ", expected ",
+              shape.str());
+  return t;
+}
+
+void Checkpoint::put_module(const std::string& prefix, const Module& m) {
+  for (auto& np : m.named_parameters()) put(prefix + "." + np.name, np.param->value());
+  for (auto& nb : m.named_buffers()) put(prefix + "." + nb.name, *nb.tensor);
+}
+
+void Checkpoint::load_module(const std::string& prefix, Module& m) const {
+  for (auto& np : m.named_parameters())
+    np.param->value().copy_from(get(prefix + "." + np.name, np.param->value().shape()));
+  for (auto& nb : m.named_buffers()) nb.tensor->copy_from(get(prefix + "." + nb.name, nb.tensor->shape()));
+}
+
+void Checkpoint::put_optimizer(const std::string& prefix, const Optimizer& o) {
+  for (auto& nt : o.state()) put(prefix + "." + nt.name, nt.value);
+}
+
+void Checkpoint::load_optimizer(const std::string& prefix, Optimizer& o) const {
+  std::vector<NamedTensor> st = o.state();  // names and shapes to expect
+  for (auto& nt : st) nt.value = get(prefix + "." + nt.name, nt.value.shape());
+  o.load_state(st);
+}
+
+std::vector<std::string> Checkpoint::names() const {
+  std::vector<std::string> n;
+  for (auto& nt : floats_) n.push_back(nt.name);
+  for (auto& nt : longs_) n.push_back(nt.first);
+  return n;
+}
+
+void Checkpoint::save(const std::string& path) const {
+  std::string s;
+  size_t total = 64;
+  for (auto& nt : floats_) total += nt.name.size() + 48 + nt.value.numel() * 4;
+  for (auto& nt : longs_) total += nt.first.size() + 48 + nt.second.numel() * 8;
+  for (auto& [k, v] : meta_) total += k.size() + v.size() + 12;
+  s.reserve(total);
+  s.append(kMagic, 8);
+  put_pod<uint32_t>(s, kVersion);
+  put_pod<uint32_t>(s, 0);
+  put_pod<uint64_t>(s, meta_.size());
+  for (auto& [k, v] : meta_) {
+    put_pod<uint32_t>(s, static_cast<uint32_t>(k.size()));
+    s += k;
+    put_pod<uint64_t>(s, v.size());
+    s += v;
+  }
+  put_pod<uint64_t>(s, floats_.size() + longs_.size());
+  auto header = [&](const std::string& name, uint8_t dtype, const Shape& sh) {
+    put_pod<uint32_t>(s, static_cast<uint32_t>(name.size()));
+    s += name;
+    put_pod<uint8_t>(s, dtype);
+    put_pod<uint8_t>(s, static_cast<uint8_t>(sh.ndim()));
+    for (int d = 0; d < sh.ndim(); ++d) put_pod<int64_t>(s, sh[d]);
+  };
+  for (auto& nt : floats_) {
+    header(nt.name, 0, nt.value.shape());
+    s.append(reinterpret_cast<const char*>(nt.value.data()), nt.value.numel() * sizeof(float));
+  }
+  for (auto& nt : longs_) {
+    header(nt.first, 1, nt.second.shape());
+    s.append(reinterpret_cast<const char*>(nt.second.data()), nt.second.numel() * sizeof(int64_t));
+  }
+  put_pod<uint64_t>(s, checksum64(s.data(), s.size()));
+  write_file_atomic(path, s);
+}
+
+Checkpoint Checkpoint::load(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  COMAC_CHECK(f, "checkpoint ", path, ": cannot open (", std::strerror(errno), ")");
+  std::string b((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  COMAC_CHECK(b.size() >= 32, "checkpoint ", path, ": ", b.size(), " bytes, too short to be a checkpoint");
+  COMAC_CHECK(std::memcmp(b.data(), kMagic, 8) == 0, "checkpoint ", path, ": not a comac checkpoint (bad magic)");
+  uint64_t stored;
+  std::memcpy(&stored, b.data() + b.size() - 8, 8);
+  COMAC_CHECK(stored == checksum64(b.data(), b.size() - 8), "checkpoint ", path,
+              ": checksum mismatch (the file is truncated or corrupt)");
+  Reader r(b, b.size() - 8, path);
+  r.bytes(8, "magic");
+  uint32_t version = r.pod<uint32_t>("version");
+  COMAC_CHECK(version == kVersion, "checkpoint ", path, ": format version ", version, ", this build reads ",
+              kVersion);
+  r.pod<uint32_t>("reserved");
+  Checkpoint ck;
+  ck.source_ = path;
+  uint64_t n_meta = r.pod<uint64_t>("metadata count");
+  for (uint64_t i = 0; i < n_meta; ++i) {
+    uint32_t kl = r.pod<uint32_t>("metadata key length");
+    std::string k = r.bytes(kl, "metadata key");
+    uint64_t vl = r.pod<uint64_t>("metadata value length");
+    ck.meta_[k] = r.bytes(vl, "metadata value");
+  }
+  uint64_t n = r.pod<uint64_t>("tensor count");
+  for (uint64_t i = 0; i < n; ++i) {
+    uint32_t nl = r.pod<uint32_t>("tensor name length");
+    std::string name = r.bytes(nl, "tensor name");
+    uint8_t dtype = r.pod<uint8_t>("dtype");
+    uint8_t nd = r.pod<uint8_t>("ndim");
+    COMAC_CHECK(dtype <= 1, "checkpoint ", path, ": tensor '", name, "' has unknown dtype ", int(dtype));
+    COMAC_CHECK(nd <= Shape::kMaxDims, "checkpoint ", path, ": tensor '", name, "' has ", int(nd), " dimensions");
+    int64_t dims[Shape::kMaxDims];
+    for (int d = 0; d < nd; ++d) {
+      dims[d] = r.pod<int64_t>("dimension");
+      COMAC_CHECK(dims[d] >= 0 && dims[d] < (int64_t{1} << 40), "checkpoint ", path, ": tensor '", name,
+                  "' has dimension ", dims[d]);
+    }
+    Shape sh = Shape::of(dims, nd);
+    if (dtype == 0) {
+      Tensor t = Tensor::empty(sh);
+      r.copy(t.data(), t.numel() * sizeof(float), "data of tensor '" + name + "'");
+      ck.floats_.push_back({name, t});
+    } else {
+      LongTensor t = LongTensor::empty(sh);
+      r.copy(t.data(), t.numel() * sizeof(int64_t), "data of tensor '" + name + "'");
+      ck.longs_.push_back({name, t});
+    }
+  }
+  COMAC_CHECK(r.pos() == b.size() - 8, "checkpoint ", path, ": ", b.size() - 8 - r.pos(),
+              " unexpected bytes after the last tensor");
+  return ck;
+}
+
+void write_file_atomic(const std::string& path, const std::string& bytes) {
+  std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  COMAC_CHECK(fd >= 0, "cannot write ", tmp, ": ", std::strerror(errno));
+  size_t done = 0;
+  while (done < bytes.size()) {
+    ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) {
+      int e = errno;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw Error(str("cannot write ", tmp, ": ", std::strerror(e)));
+    }
+    done += static_cast<size_t>(w);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    int e = errno;
+    ::unlink(tmp.c_str());
+    throw Error(str("cannot flush ", tmp, ": ", std::strerror(e)));
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    int e = errno;
+    ::unlink(tmp.c_str());
+    throw Error(str("cannot rename ", tmp, " to ", path, ": ", std::strerror(e)));
+  }
+  std::string dir = path.find('/') == std::string::npos ? "." : path.substr(0, path.rfind('/'));
+  if (dir.empty()) dir = "/";
+  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+}  // namespace comac::ag

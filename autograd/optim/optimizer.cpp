@@ -1,0 +1,162 @@
+#include "autograd/optim/optimizer.h"
+
+#include <cmath>
+
+#include "kernels/elementwise.h"
+#include "tensor/error.h"
+
+namespace comac::ag {
+
+void Optimizer::zero_grad() {
+  for (Parameter* p : params_)
+    if (p->has_grad()) p->grad().zero();
+}
+
+bool Optimizer::gradients_finite() const {
+  for (Parameter* p : params_)
+    if (p->has_grad() && kernels::count_nonfinite(p->grad().data(), p->grad().numel())) return false;
+  return true;
+}
+
+double Optimizer::grad_norm() const {
+  double s = 0.0;
+  for (Parameter* p : params_) {
+    if (!p->has_grad()) continue;
+    const float* g = p->grad().data();
+    for (int64_t i = 0, n = p->grad().numel(); i < n; ++i) s += static_cast<double>(g[i]) * g[i];
+  }
+  return std::sqrt(s);
+}
+
+double Optimizer::clip_grad_norm(double max_norm) {
+  COMAC_CHECK(max_norm > 0, "clip_grad_norm: max_norm ", max_norm, " must be positive");
+  double norm = grad_norm();
+  if (std::isfinite(norm) && norm > max_norm) {
+    float s = static_cast<float>(max_norm / (norm + 1e-6));
+    for (Parameter* p : params_)
+      if (p->has_grad()) kernels::scale_forward(p->grad().data(), p->grad().data(), s, p->grad().numel());
+  }
+  return norm;
+}
+
+Adam::Adam(std::vector<Parameter*> params, AdamOptions opt) : Optimizer(std::move(params)), opt_(opt) {
+  lr_ = opt.lr;
+  for (Parameter* p : params_) {
+    m_.push_back(Tensor::zeros(p->value().shape()));
+    v_.push_back(Tensor::zeros(p->value().shape()));
+  }
+}
+
+bool Adam::step() {
+  if (!gradients_finite()) return false;
+  ++t_;
+  const double bc1 = 1.0 - std::pow(static_cast<double>(opt_.beta1), static_cast<double>(t_));
+  const double bc2 = 1.0 - std::pow(static_cast<double>(opt_.beta2), static_cast<double>(t_));
+  const float step_size = static_cast<float>(lr_ / bc1);
+  const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bc2));
+  const float b1 = opt_.beta1, b2 = opt_.beta2, eps = opt_.eps, wd = opt_.weight_decay;
+  for (size_t i = 0; i < params_.size(); ++i) {
+    Parameter* p = params_[i];
+    if (!p->has_grad() || !p->requires_grad()) continue;
+    float* w = p->value().data();
+    const float* g = p->grad().data();
+    float* m = m_[i].data();
+    float* v = v_[i].data();
+    for (int64_t j = 0, n = p->value().numel(); j < n; ++j) {
+      float gj = g[j] + wd * w[j];
+      m[j] = b1 * m[j] + (1.0f - b1) * gj;
+      v[j] = b2 * v[j] + (1.0f - b2) * gj * gj;
+      w[j] -= step_size * m[j] / (std::sqrt(v[j]) * inv_sqrt_bc2 + eps);
+    }
+  }
+  return true;
+}
+
+std::vector<NamedTensor> Adam::state() const {
+  std::vector<NamedTensor> s;
+  Tensor t = Tensor::empty({1});
+  t[0] = static_cast<float>(t_);
+  s.push_back({"adam.step", t});
+  for (size_t i = 0; i < params_.size(); ++i) {
+    s.push_back({"adam.m." + std::to_string(i), m_[i]});
+    s.push_back({"adam.v." + std::to_string(i), v_[i]});
+  }
+  return s;
+}
+
+void Adam::load_state(const std::vector<NamedTensor>& state) {
+  COMAC_CHECK(state.size() == 1 + 2 * params_.size(), "Adam state: ", state.size(), " tensors, expected ",
+              1 + 2 * params_.size());
+  COMAC_CHECK(state[0].name == "adam.step", "Adam state: first tensor is '", state[0].name, "'");
+  t_ = static_cast<int64_t>(state[0].value[0]);
+  for (size_t i = 0; i < params_.size(); ++i) {
+    m_[i].copy_from(state[1 + 2 * i].value);
+    v_[i].copy_from(state[2 + 2 * i].value);
+  }
+}
+
+Sgd::Sgd(std::vector<Parameter*> params, SgdOptions opt) : Optimizer(std::move(params)), opt_(opt) {
+  lr_ = opt.lr;
+  for (Parameter* p : params_) buf_.push_back(Tensor::zeros(p->value().shape()));
+}
+
+bool Sgd::step() {
+  if (!gradients_finite()) return false;
+  const float mu = opt_.momentum, wd = opt_.weight_decay;
+  for (size_t i = 0; i < params_.size(); ++i) {
+    Parameter* p = params_[i];
+    if (!p->has_grad() || !p->requires_grad()) continue;
+    float* w = p->value().data();
+    const float* g = p->grad().data();
+    float* b = buf_[i].data();
+    for (int64_t j = 0, n = p->value().numel(); j < n; ++j) {
+      float d = g[j] + wd * w[j];
+      if (mu != 0.0f) {
+        b[j] = started_ ? mu * b[j] + d : d;
+        d = opt_.nesterov ? d + mu * b[j] : b[j];
+      }
+      w[j] -= lr_ * d;
+    }
+  }
+  started_ = true;
+  return true;
+}
+
+std::vector<NamedTensor> Sgd::state() const {
+  std::vector<NamedTensor> s;
+  Tensor t = Tensor::empty({1});
+  t[0] = started_ ? 1.0f : 0.0f;
+  s.push_back({"sgd.started", t});
+  for (size_t i = 0; i < params_.size(); ++i) s.push_back({"sgd.momentum." + std::to_string(i), buf_[i]});
+  return s;
+}
+
+void Sgd::load_state(const std::vector<NamedTensor>& state) {
+  COMAC_CHECK(state.size() == 1 + params_.size(), "SGD state: ", state.size(), " tensors, expected ",
+              1 + params_.size());
+  started_ = state[0].value[0] != 0.0f;
+  for (size_t i = 0; i < params_.size(); ++i) buf_[i].copy_from(state[1 + i].value);
+}
+
+void ema_update(Module& teacher, const Module& student, float lambda) {
+  COMAC_CHECK(lambda >= 0.0f && lambda <= 1.0f, "ema_update: lambda ", lambda, " outside [0, 1]");
+  auto tp = teacher.named_parameters(), sp = student.named_parameters();
+  COMAC_CHECK(tp.size() == sp.size(), "ema_update: teacher has ", tp.size(), " parameters, student ", sp.size());
+  const float a = lambda, b = 1.0f - lambda;
+  auto blend = [&](Tensor& t, const Tensor& s, const std::string& name) {
+    COMAC_CHECK(t.shape() == s.shape(), "ema_update: '", name, "' is ", t.shape().str(), " in the teacher and ",
+                s.shape().str(), " in the student");
+    float* tv = t.data();
+    const float* sv = s.data();
+    for (int64_t i = 0, n = t.numel(); i < n; ++i) tv[i] = a * tv[i] + b * sv[i];
+  };
+  for (size_t i = 0; i < tp.size(); ++i) {
+    COMAC_CHECK(tp[i].name == sp[i].name, "ema_update: parameter '", tp[i].name, "' vs '", sp[i].name, "'");
+    blend(tp[i].param->value(), sp[i].param->value(), tp[i].name);
+  }
+  auto tb = teacher.named_buffers(), sb = student.named_buffers();
+  COMAC_CHECK(tb.size() == sb.size(), "ema_update: teacher has ", tb.size(), " buffers, student ", sb.size());
+  for (size_t i = 0; i < tb.size(); ++i) blend(*tb[i].tensor, *sb[i].tensor, tb[i].name);
+}
+
+}  // namespace comac::ag

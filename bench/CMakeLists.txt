@@ -1,0 +1,11 @@
+# One Google Benchmark binary per layer; bench/common holds the shared main (it records the
+# instruction set and thread count in the JSON context).
+function(comac_add_bench layer lib)
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
+  add_executable(bench_${layer} ${srcs} ${CMAKE_CURRENT_SOURCE_DIR}/common/bench_main.cpp)
+  target_include_directories(bench_${layer} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(bench_${layer} PRIVATE ${lib} benchmark::benchmark comac_build_flags)
+endfunction()
+comac_add_bench(kernels comac_kernels)
+comac_add_bench(sparse_conv comac_autograd)
+comac_add_bench(comac comac_lib)

@@ -1,0 +1,42 @@
+// A small command-line parser: each subcommand declares its options (name, default, help),
+// then reads them typed. Unknown options, missing values and bad numbers are comac::Errors
+// that name the option.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace comac::cli {
+
+class Args {
+ public:
+  Args(std::string command, std::string summary);
+  // Declares an option taking a value ("--name VALUE"), with its default ("" = required unless
+  // optional is true).
+  Args& option(const std::string& name, const std::string& default_value, const std::string& help);
+  // Declares a switch ("--name").
+  Args& flag(const std::string& name, const std::string& help);
+  // Parses argv (the words after the subcommand). Returns false when --help was asked
+  // (the help text has been printed).
+  bool parse(int argc, char** argv);
+  bool parse(const std::vector<std::string>& words);
+
+  std::string get(const std::string& name) const;
+  int64_t get_int(const std::string& name) const;
+  double get_double(const std::string& name) const;
+  bool has(const std::string& name) const;  // set on the command line (or a flag given)
+  bool flag_set(const std::string& name) const;
+  std::string help() const;
+
+ private:
+  struct Opt {
+    std::string name, value, help;
+    bool is_flag = false, given = false;
+  };
+  const Opt& find(const std::string& name) const;
+  Opt* find_mut(const std::string& name);
+  std::string command_, summary_;
+  std::vector<Opt> opts_;
+};
+
+}  // namespace comac::cli

@@ -1,0 +1,57 @@
+#include "comac/cli/commands.h"
+
+#include <cstdio>
+#include <cstring>
+#include <exception>
+
+#include "comac/version.h"
+#include "tensor/error.h"
+#include "tensor/threads.h"
+
+namespace comac::cli {
+
+// One declaration per subcommand file.
+int cmd_train_toy(int argc, char** argv);
+
+const std::vector<Command>& commands() {
+  static const std::vector<Command> list = {
+      {"train-toy", "train a small 2D segmentation net on a synthetic task (engine smoke test)", cmd_train_toy},
+  };
+  return list;
+}
+
+namespace {
+void print_help() {
+  std::printf("comac %s: multi-modal continual test-time adaptation for 3D semantic segmentation\n\n",
+              version());
+  std::printf("usage: comac <command> [options]   (comac <command> --help for its options)\n\ncommands:\n");
+  for (auto& c : commands()) std::printf("  %-12s %s\n", c.name, c.summary);
+  std::printf("\nglobal: --help, --version; threads: COMAC_THREADS (default 2) or --threads N\n");
+}
+}  // namespace
+
+int run_main(int argc, char** argv) {
+  try {
+    if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
+        !std::strcmp(argv[1], "help")) {
+      print_help();
+      return 0;
+    }
+    if (!std::strcmp(argv[1], "--version")) {
+      std::printf("comac %s (built for %s)\n", version(), build_arch());
+      return 0;
+    }
+    for (auto& c : commands())
+      if (!std::strcmp(argv[1], c.name)) return c.run(argc - 2, argv + 2);
+    std::fprintf(stderr, "comac: error: unknown command '%s' (see comac --help)\n", argv[1]);
+    return 2;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "comac: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "comac: internal error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace comac::cli

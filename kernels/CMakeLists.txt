@@ -1,0 +1,1 @@
+comac_add_layer(comac_kernels DEPS comac_tensor)

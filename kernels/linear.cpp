@@ -1,0 +1,38 @@
+#include "kernels/linear.h"
+
+#include "kernels/gemm.h"
+
+namespace comac::kernels {
+
+void linear_forward(float* y, const float* x, const float* w, const float* b, int64_t n, int64_t in, int64_t out) {
+  if (b) {
+    for (int64_t i = 0; i < n; ++i)
+      for (int64_t o = 0; o < out; ++o) y[i * out + o] = b[o];
+  }
+  gemm(y, x, w, {.M = n, .N = out, .K = in, .trans_b = true, .beta = b ? 1.0f : 0.0f});
+}
+
+void linear_backward_input(float* dx, const float* dy, const float* w, int64_t n, int64_t in, int64_t out) {
+  gemm(dx, dy, w, {.M = n, .N = in, .K = out, .beta = 1.0f});
+}
+
+void linear_backward_params(float* dw, float* db, const float* dy, const float* x, int64_t n, int64_t in,
+                            int64_t out) {
+  if (dw) gemm(dw, dy, x, {.M = out, .N = in, .K = n, .trans_a = true, .beta = 1.0f});
+  if (db) {
+    for (int64_t i = 0; i < n; ++i)
+      for (int64_t o = 0; o < out; ++o) db[o] += dy[i * out + o];
+  }
+}
+
+void linear_forward_reference(float* y, const float* x, const float* w, const float* b, int64_t n, int64_t in,
+                              int64_t out) {
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t o = 0; o < out; ++o) {
+      double acc = b ? b[o] : 0.0;
+      for (int64_t k = 0; k < in; ++k) acc += static_cast<double>(x[i * in + k]) * w[o * in + k];
+      y[i * out + o] = static_cast<float>(acc);
+    }
+}
+
+}  // namespace comac::kernels

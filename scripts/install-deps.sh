@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Installs what comac needs from Debian 12 packages. Idempotent: it asks apt only for
+# packages that are missing, so a warm machine pays nothing.
+set -euo pipefail
+pkgs=(build-essential cmake ninja-build ccache pkg-config
+      libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
+      libsuitesparse-dev libembree-dev libpng-dev zlib1g-dev
+      libabsl-dev robin-map-dev)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "install-deps: installing ${missing[*]}"
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,1 @@
+comac_add_layer(comac_sparse_conv DEPS comac_kernels)

@@ -1,0 +1,127 @@
+#include "tensor/storage.h"
+
+#include <cstdlib>
+#include <new>
+
+#include "tensor/error.h"
+
+namespace comac {
+
+namespace {
+constexpr size_t kHeader = 64;  // the Storage header sits in front of the data, one cache line
+constexpr size_t kMinBlock = 256;
+}  // namespace
+
+StoragePool& StoragePool::global() {
+  // Leaked on purpose: storages may be released during static destruction.
+  static StoragePool* pool = new StoragePool();
+  return *pool;
+}
+
+// Four size classes per power of two: at most 25% slack, and a block freed by one frame
+// fits the same request in the next.
+size_t StoragePool::size_class(size_t bytes) {
+  if (bytes <= kMinBlock) return kMinBlock;
+  int lg = 63 - __builtin_clzll(bytes - 1);  // 2^lg < bytes <= 2^(lg+1)
+  size_t quarter = size_t{1} << (lg - 2);
+  size_t base = size_t{1} << lg;
+  size_t steps = (bytes - base + quarter - 1) / quarter;  // 1..4
+  return base + steps * quarter;
+}
+
+int StoragePool::class_index(size_t capacity) {
+  if (capacity <= kMinBlock) return 0;
+  int lg = 63 - __builtin_clzll(capacity - 1);
+  size_t quarter = size_t{1} << (lg - 2);
+  size_t base = size_t{1} << lg;
+  int steps = static_cast<int>((capacity - base + quarter - 1) / quarter);
+  int idx = (lg - 8) * 4 + steps;
+  return idx < kClasses ? idx : -1;
+}
+
+void* StoragePool::allocate(size_t bytes, size_t* capacity) {
+  size_t cap = size_class(bytes);
+  int idx = class_index(cap);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (idx >= 0 && free_[idx]) {
+      void* block = free_[idx];
+      free_[idx] = *static_cast<void**>(block);
+      st_.bytes_cached -= cap;
+      st_.bytes_in_use += cap;
+      st_.reuses++;
+      *capacity = cap;
+      return block;
+    }
+  }
+  void* block = std::aligned_alloc(64, cap);
+  if (!block) throw Error(str("StoragePool: out of memory allocating ", cap, " bytes"));
+  std::lock_guard<std::mutex> lock(mu_);
+  st_.bytes_in_use += cap;
+  st_.os_allocations++;
+  size_t held = st_.bytes_in_use + st_.bytes_cached;
+  if (held > st_.peak_bytes) st_.peak_bytes = held;
+  *capacity = cap;
+  return block;
+}
+
+void StoragePool::release(void* block, size_t capacity) {
+  int idx = class_index(capacity);
+  std::lock_guard<std::mutex> lock(mu_);
+  st_.bytes_in_use -= capacity;
+  if (idx < 0) {  // beyond the largest class: straight back to the system
+    std::free(block);
+    return;
+  }
+  *static_cast<void**>(block) = free_[idx];
+  free_[idx] = block;
+  st_.bytes_cached += capacity;
+}
+
+PoolStats StoragePool::stats() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return st_;
+}
+
+void StoragePool::trim() {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (int i = 0; i < kClasses; ++i) {
+    while (free_[i]) {
+      void* next = *static_cast<void**>(free_[i]);
+      std::free(free_[i]);
+      free_[i] = next;
+    }
+  }
+  st_.bytes_cached = 0;
+}
+
+Storage* Storage::create(size_t bytes) {
+  size_t cap = 0;
+  void* block = StoragePool::global().allocate(bytes + kHeader, &cap);
+  Storage* s = new (block) Storage();
+  s->owned_ = true;
+  s->bytes_ = bytes;
+  s->capacity_ = cap;
+  s->data_ = static_cast<char*>(block) + kHeader;
+  return s;
+}
+
+Storage* Storage::wrap(void* data, size_t bytes) {
+  size_t cap = 0;
+  void* block = StoragePool::global().allocate(kHeader, &cap);
+  Storage* s = new (block) Storage();
+  s->owned_ = false;
+  s->bytes_ = bytes;
+  s->capacity_ = cap;
+  s->data_ = data;
+  return s;
+}
+
+void Storage::release() {
+  if (refs_.fetch_sub(1, std::memory_order_acq_rel) != 1) return;
+  size_t cap = capacity_;
+  this->~Storage();
+  StoragePool::global().release(this, cap);
+}
+
+}  // namespace comac

@@ -1,0 +1,52 @@
+#include "tensor/threads.h"
+
+#include <omp.h>
+
+#include <Eigen/Core>
+#include <atomic>
+#include <cstdlib>
+#include <string>
+
+#include "tensor/error.h"
+
+namespace comac {
+
+namespace {
+std::atomic<int> g_threads{0};  // 0: not set yet, read from the environment on first use
+}
+
+int threads_from_env() {
+  const char* env = std::getenv("COMAC_THREADS");
+  if (!env || !*env) return 2;
+  char* end = nullptr;
+  long v = std::strtol(env, &end, 10);
+  COMAC_CHECK(end && *end == '\0' && v >= 1 && v <= 1024,
+              "COMAC_THREADS='", env, "' is not a positive thread count");
+  return static_cast<int>(v);
+}
+
+int num_threads() {
+  int n = g_threads.load(std::memory_order_relaxed);
+  if (n == 0) {
+    n = threads_from_env();
+    set_num_threads(n);
+  }
+  return n;
+}
+
+void set_num_threads(int n) {
+  COMAC_CHECK(n >= 1, "set_num_threads: ", n, " threads; need at least 1");
+  g_threads.store(n, std::memory_order_relaxed);
+  omp_set_num_threads(n);
+  Eigen::setNbThreads(n);
+}
+
+const char* build_arch() {
+#ifdef COMAC_ARCH_NAME
+  return COMAC_ARCH_NAME;
+#else
+  return "unknown";
+#endif
+}
+
+}  // namespace comac

@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test executable per layer, from every .cpp under tests/<layer>/; each test is labelled
+# with its layer so that a portable build can run `ctest -L kernels`.
+function(comac_add_test_suite layer lib)
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(test_${layer} ${srcs})
+  target_link_libraries(test_${layer} PRIVATE ${lib} comac_test_support GTest::gtest GTest::gtest_main comac_build_flags)
+  gtest_discover_tests(test_${layer} PROPERTIES LABELS ${layer}
+    ENVIRONMENT "COMAC_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+file(GLOB support_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_library(comac_test_support STATIC ${support_srcs})
+target_include_directories(comac_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(comac_test_support PUBLIC comac_tensor GTest::gtest PRIVATE comac_build_flags)
+
+comac_add_test_suite(tensor comac_tensor)
+comac_add_test_suite(kernels comac_kernels)
+if(COMAC_TEST_SCOPE STREQUAL "all")
+  comac_add_test_suite(sparse_conv comac_sparse_conv)
+  comac_add_test_suite(autograd comac_autograd)
+  comac_add_test_suite(comac comac_lib)
+endif()

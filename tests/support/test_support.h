@@ -1,0 +1,26 @@
+// Helpers shared by the test suites.
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "tensor/random.h"
+#include "tensor/tensor.h"
+
+namespace comac::test {
+
+// ../shared/data (COMAC_SHARED_DATA set by CTest), or "" when absent.
+std::string shared_data_dir();
+// A fresh temporary folder for one test.
+std::string temp_dir(const std::string& tag);
+// Tensor of uniform values in [lo, hi).
+Tensor random_tensor(const Shape& s, Rng& rng, float lo = -1.0f, float hi = 1.0f);
+// max |a - b| / (atol + rtol |b|) over all elements (<= 1 means within tolerance); shapes must match.
+double max_scaled_error(const Tensor& a, const Tensor& b, double atol, double rtol);
+double max_abs_diff(const Tensor& a, const Tensor& b);
+bool bitwise_equal(const Tensor& a, const Tensor& b);
+
+// Counts calls of the global operator new in this process (tests that assert a warm loop
+// allocates nothing). Linking this in replaces operator new for the test binary only.
+uint64_t operator_new_calls();
+
+}  // namespace comac::test
