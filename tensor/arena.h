@@ -22,6 +22,28 @@ class Arena {
     return static_cast<T*>(allocate(n * sizeof(T), alignof(T) > 64 ? alignof(T) : 64));
   }
   void reset();
+  // A stack mark: everything allocated after it is released by rewind(mark). Kernels take
+  // their scratch inside a Scope so that nested users of one arena never clobber each other.
+  struct Mark {
+    size_t chunk, offset, used;
+  };
+  Mark mark() const { return {current_, offset_, used_total_}; }
+  void rewind(const Mark& m) {
+    current_ = m.chunk;
+    offset_ = m.offset;
+    used_total_ = m.used;
+  }
+  class Scope {
+   public:
+    explicit Scope(Arena& a) : a_(a), m_(a.mark()) {}
+    ~Scope() { a_.rewind(m_); }
+    Scope(const Scope&) = delete;
+    Scope& operator=(const Scope&) = delete;
+
+   private:
+    Arena& a_;
+    Mark m_;
+  };
   size_t used() const { return used_total_; }
   size_t high_water() const { return high_water_; }
   size_t capacity() const;

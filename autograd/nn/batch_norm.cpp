@@ -1,0 +1,21 @@
+#include "autograd/nn/batch_norm.h"
+
+namespace comac::ag {
+
+BatchNorm::BatchNorm(int64_t channels, float eps_, float momentum_) : eps(eps_), momentum(momentum_) {
+  gamma.init(Tensor::full({channels}, 1.0f), ParamKind::NormAffine);
+  beta.init(Tensor::zeros({channels}), ParamKind::NormAffine);
+  running_mean = Tensor::zeros({channels});
+  running_var = Tensor::full({channels}, 1.0f);
+  register_parameter("weight", &gamma);
+  register_parameter("bias", &beta);
+  register_buffer("running_mean", &running_mean);
+  register_buffer("running_var", &running_var);
+}
+
+Var BatchNorm::forward(const Var& x) {
+  return batch_norm(x, gamma.var(), beta.var(), running_mean, running_var,
+                    {.mode = norm_mode(), .momentum = momentum, .eps = eps});
+}
+
+}  // namespace comac::ag
