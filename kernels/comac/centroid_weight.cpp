@@ -1,0 +1,59 @@
+#include "kernels/comac/centroid_weight.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "kernels/gemm.h"
+#include "tensor/arena.h"
+#include "tensor/error.h"
+#include "tensor/threads.h"
+
+namespace comac::kernels {
+
+namespace {
+constexpr int64_t kTile = 512;  // rows per GEMM tile: [512, K] logits stay in L1/L2
+
+void check_classes(const int32_t* cls, int64_t n, int64_t k) {
+  for (int64_t i = 0; i < n; ++i)
+    COMAC_CHECK(cls[i] >= 0 && cls[i] < k, "centroid_weight: class[", i, "] = ", cls[i], " outside [0, ", k, ")");
+}
+}  // namespace
+
+void centroid_weight_forward(float* w, const float* z, const float* centroids, const int32_t* cls, int64_t n,
+                             int64_t f, int64_t k) {
+  check_classes(cls, n, k);
+  const int64_t tiles = (n + kTile - 1) / kTile;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t t = 0; t < tiles; ++t) {
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    const int64_t r0 = t * kTile, rows = std::min(kTile, n - r0);
+    float* logits = arena.alloc<float>(static_cast<size_t>(rows * k));
+    gemm(logits, z + r0 * f, centroids, {.M = rows, .N = k, .K = f, .trans_b = true});
+    for (int64_t i = 0; i < rows; ++i) {
+      const float* l = logits + i * k;
+      float m = l[0];
+      for (int64_t c = 1; c < k; ++c) m = std::max(m, l[c]);
+      double s = 0.0;
+      for (int64_t c = 0; c < k; ++c) s += std::exp(static_cast<double>(l[c] - m));
+      w[r0 + i] = static_cast<float>(std::exp(static_cast<double>(l[cls[r0 + i]] - m)) / s);
+    }
+  }
+}
+
+void centroid_weight_reference(float* w, const float* z, const float* centroids, const int32_t* cls, int64_t n,
+                               int64_t f, int64_t k) {
+  check_classes(cls, n, k);
+  for (int64_t i = 0; i < n; ++i) {
+    double num = 0.0, den = 0.0;
+    for (int64_t c = 0; c < k; ++c) {
+      double dot = 0.0;
+      for (int64_t j = 0; j < f; ++j) dot += static_cast<double>(z[i * f + j]) * centroids[c * f + j];
+      den += std::exp(dot);
+      if (c == cls[i]) num = std::exp(dot);
+    }
+    w[i] = static_cast<float>(num / den);
+  }
+}
+
+}  // namespace comac::kernels
