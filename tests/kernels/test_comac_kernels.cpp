@@ -6,6 +6,7 @@
 #include "kernels/comac/class_queues.h"
 #include "kernels/comac/confident_select.h"
 #include "kernels/comac/contrastive.h"
+#include "kernels/fast_exp.h"
 #include "kernels/normalize.h"
 #include "tensor/threads.h"
 #include "tests/support/test_support.h"
@@ -162,4 +163,17 @@ TEST(Contrastive, HandCaseAndThreadInvariance) {
   set_num_threads(2);
   EXPECT_EQ(l[0], l[1]);
   EXPECT_TRUE(test::bitwise_equal(g[0], g[1]));
+}
+
+TEST(FastExp, RelativeErrorAndEdges) {
+  double worst = 0;
+  for (float x = -87.0f; x <= 88.0f; x += 0.001f) {
+    double ref = std::exp(static_cast<double>(x));
+    worst = std::max(worst, std::fabs(fast_exp(x) - ref) / ref);
+  }
+  EXPECT_LT(worst, 5e-7);
+  EXPECT_EQ(fast_exp(-1000.0f), 0.0f);
+  EXPECT_TRUE(std::isinf(fast_exp(1000.0f)));
+  EXPECT_TRUE(std::isnan(fast_exp(NAN)));
+  EXPECT_EQ(fast_exp(0.0f), 1.0f);
 }
