@@ -1,0 +1,102 @@
+#include "kernels/gather.h"
+
+#include <algorithm>
+
+#include "tensor/error.h"
+#include "tensor/threads.h"
+
+namespace comac::kernels {
+
+namespace {
+constexpr int64_t kPointBlock = 256;  // points per forward task
+constexpr int64_t kTile = 32;         // transpose tile side
+}  // namespace
+
+void check_pixels(const int32_t* pix, int64_t M, int64_t H, int64_t W) {
+  for (int64_t m = 0; m < M; ++m) {
+    const int32_t r = pix[2 * m], c = pix[2 * m + 1];
+    COMAC_CHECK(r >= 0 && r < H && c >= 0 && c < W, "gather_pixels: point ", m, " at pixel (row ", r, ", col ", c,
+                ") outside the image of ", H, " rows x ", W, " cols");
+  }
+}
+
+void gather_pixels_forward(float* y, const float* x, const int32_t* pix, int64_t M, int64_t C, int64_t H,
+                           int64_t W) {
+  check_pixels(pix, M, H, W);
+  const int64_t HW = H * W, blocks = (M + kPointBlock - 1) / kPointBlock;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t b = 0; b < blocks; ++b) {
+    const int64_t m1 = std::min(M, (b + 1) * kPointBlock);
+    for (int64_t m = b * kPointBlock; m < m1; ++m) {
+      const float* src = x + static_cast<int64_t>(pix[2 * m]) * W + pix[2 * m + 1];
+      float* dst = y + m * C;
+      for (int64_t c = 0; c < C; ++c) dst[c] = src[c * HW];
+    }
+  }
+}
+
+void gather_pixels_backward(float* dx, const float* dy, const int32_t* pix, int64_t M, int64_t C, int64_t H,
+                            int64_t W) {
+  check_pixels(pix, M, H, W);
+  const int64_t HW = H * W;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t c = 0; c < C; ++c) {
+    float* g = dx + c * HW;
+    for (int64_t m = 0; m < M; ++m) g[static_cast<int64_t>(pix[2 * m]) * W + pix[2 * m + 1]] += dy[m * C + c];
+  }
+}
+
+// Tiles of kTile x kTile (channels x pixels), each written by one task.
+void nchw_to_rows_forward(float* y, const float* x, int64_t N, int64_t C, int64_t HW) {
+  const int64_t tc = (C + kTile - 1) / kTile, tp = (HW + kTile - 1) / kTile, tiles = N * tc * tp;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t t = 0; t < tiles; ++t) {
+    const int64_t n = t / (tc * tp), c0 = (t / tp % tc) * kTile, p0 = t % tp * kTile;
+    const int64_t c1 = std::min(C, c0 + kTile), p1 = std::min(HW, p0 + kTile);
+    const float* xs = x + n * C * HW;
+    float* ys = y + n * HW * C;
+    for (int64_t p = p0; p < p1; ++p)
+      for (int64_t c = c0; c < c1; ++c) ys[p * C + c] = xs[c * HW + p];
+  }
+}
+
+void nchw_to_rows_backward(float* dx, const float* dy, int64_t N, int64_t C, int64_t HW) {
+  const int64_t tc = (C + kTile - 1) / kTile, tp = (HW + kTile - 1) / kTile, tiles = N * tc * tp;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t t = 0; t < tiles; ++t) {
+    const int64_t n = t / (tc * tp), c0 = (t / tp % tc) * kTile, p0 = t % tp * kTile;
+    const int64_t c1 = std::min(C, c0 + kTile), p1 = std::min(HW, p0 + kTile);
+    float* gx = dx + n * C * HW;
+    const float* gy = dy + n * HW * C;
+    for (int64_t c = c0; c < c1; ++c)
+      for (int64_t p = p0; p < p1; ++p) gx[c * HW + p] += gy[p * C + c];
+  }
+}
+
+void gather_pixels_forward_reference(float* y, const float* x, const int32_t* pix, int64_t M, int64_t C, int64_t H,
+                                     int64_t W) {
+  check_pixels(pix, M, H, W);
+  for (int64_t m = 0; m < M; ++m)
+    for (int64_t c = 0; c < C; ++c) y[m * C + c] = x[(c * H + pix[2 * m]) * W + pix[2 * m + 1]];
+}
+
+void gather_pixels_backward_reference(float* dx, const float* dy, const int32_t* pix, int64_t M, int64_t C,
+                                      int64_t H, int64_t W) {
+  check_pixels(pix, M, H, W);
+  for (int64_t m = 0; m < M; ++m)
+    for (int64_t c = 0; c < C; ++c) dx[(c * H + pix[2 * m]) * W + pix[2 * m + 1]] += dy[m * C + c];
+}
+
+void nchw_to_rows_forward_reference(float* y, const float* x, int64_t N, int64_t C, int64_t HW) {
+  for (int64_t n = 0; n < N; ++n)
+    for (int64_t c = 0; c < C; ++c)
+      for (int64_t p = 0; p < HW; ++p) y[(n * HW + p) * C + c] = x[(n * C + c) * HW + p];
+}
+
+void nchw_to_rows_backward_reference(float* dx, const float* dy, int64_t N, int64_t C, int64_t HW) {
+  for (int64_t n = 0; n < N; ++n)
+    for (int64_t c = 0; c < C; ++c)
+      for (int64_t p = 0; p < HW; ++p) dx[(n * C + c) * HW + p] += dy[(n * HW + p) * C + c];
+}
+
+}  // namespace comac::kernels

@@ -1,0 +1,369 @@
+#include "kernels/softmax.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "tensor/arena.h"
+#include "tensor/error.h"
+#include "tensor/threads.h"
+
+namespace comac::kernels {
+
+namespace {
+constexpr int64_t kRowChunk = 256;  // rows per partial sum of a loss reduction
+
+// Max and log-sum-exp offset of one row. A NaN anywhere makes logsum NaN: either it is the
+// first element (max NaN) or exp(NaN - max) poisons the sum.
+inline void row_stats(const float* z, int64_t C, float& m, float& logsum) {
+  m = z[0];
+  for (int64_t c = 1; c < C; ++c) m = z[c] > m ? z[c] : m;
+  float s = 0.0f;
+  for (int64_t c = 0; c < C; ++c) s += std::exp(z[c] - m);
+  logsum = std::log(s);
+}
+
+// log softmax of element c of a row with stats (m, logsum).
+inline float log_p(float zc, float m, float logsum) { return (zc - m) - logsum; }
+
+void check_rows(int64_t N, int64_t C, const char* op) {
+  COMAC_CHECK(N >= 0 && C >= 1, op, ": logits [", N, ", ", C, "], expected at least one class");
+}
+
+// Reference helper: log softmax of one row in double.
+void row_log_softmax(double* ls, const float* z, int64_t C) {
+  double m = z[0];
+  for (int64_t c = 1; c < C; ++c) m = std::max<double>(m, z[c]);
+  for (int64_t c = 0; c < C; ++c)
+    if (std::isnan(z[c])) m = NAN;
+  double s = 0.0;
+  for (int64_t c = 0; c < C; ++c) s += std::exp(z[c] - m);
+  for (int64_t c = 0; c < C; ++c) ls[c] = (z[c] - m) - std::log(s);
+}
+
+// Reference helper: dz_c += sum_j g_j * d ls_j / d z_c = g_c - p_c * sum_j g_j, written as
+// the explicit Jacobian loop of log-softmax (independent of the fast kernels' closed forms).
+void row_through_log_softmax(float* dz, const double* g, const double* ls, int64_t C) {
+  for (int64_t c = 0; c < C; ++c) {
+    double acc = 0.0;
+    for (int64_t j = 0; j < C; ++j) acc += g[j] * ((j == c ? 1.0 : 0.0) - std::exp(ls[c]));
+    dz[c] += static_cast<float>(acc);
+  }
+}
+}  // namespace
+
+void softmax_forward(float* p, const float* z, int64_t N, int64_t C) {
+  check_rows(N, C, "softmax");
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    const float* zr = z + i * C;
+    float* pr = p + i * C;
+    float m = zr[0];
+    for (int64_t c = 1; c < C; ++c) m = zr[c] > m ? zr[c] : m;
+    float s = 0.0f;
+    for (int64_t c = 0; c < C; ++c) s += (pr[c] = std::exp(zr[c] - m));
+    const float inv = 1.0f / s;
+    for (int64_t c = 0; c < C; ++c) pr[c] *= inv;
+  }
+}
+
+void softmax_backward(float* dz, const float* p, const float* dp, int64_t N, int64_t C) {
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    const float* pr = p + i * C;
+    const float* gr = dp + i * C;
+    float dot = 0.0f;
+    for (int64_t c = 0; c < C; ++c) dot += pr[c] * gr[c];
+    float* dr = dz + i * C;
+    for (int64_t c = 0; c < C; ++c) dr[c] += pr[c] * (gr[c] - dot);
+  }
+}
+
+void log_softmax_forward(float* ls, const float* z, int64_t N, int64_t C) {
+  check_rows(N, C, "log_softmax");
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    float m, lsum;
+    row_stats(z + i * C, C, m, lsum);
+    for (int64_t c = 0; c < C; ++c) ls[i * C + c] = log_p(z[i * C + c], m, lsum);
+  }
+}
+
+void log_softmax_backward(float* dz, const float* ls, const float* dls, int64_t N, int64_t C) {
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    const float* g = dls + i * C;
+    float s = 0.0f;
+    for (int64_t c = 0; c < C; ++c) s += g[c];
+    for (int64_t c = 0; c < C; ++c) dz[i * C + c] += g[c] - std::exp(ls[i * C + c]) * s;
+  }
+}
+
+void cross_entropy_forward(float* loss, float* stats, double* total_weight, const float* z, const int32_t* labels,
+                           const float* weights, int64_t N, int64_t C, int32_t ignore_index) {
+  check_rows(N, C, "cross_entropy");
+  // Validate sequentially first: nothing may throw inside the parallel region.
+  for (int64_t i = 0; i < N; ++i)
+    COMAC_CHECK(labels[i] == ignore_index || (labels[i] >= 0 && labels[i] < C), "cross_entropy: label[", i,
+                "] = ", labels[i], " outside [0, ", C, ") and not the ignore index ", ignore_index);
+  if (weights)
+    for (int64_t c = 0; c < C; ++c)
+      COMAC_CHECK(std::isfinite(weights[c]) && weights[c] >= 0.0f, "cross_entropy: class weight[", c,
+                  "] = ", weights[c], ", expected finite and >= 0");
+  const int64_t chunks = (N + kRowChunk - 1) / kRowChunk;
+  Arena& arena = thread_arena();
+  Arena::Scope scope(arena);
+  double* part = arena.alloc<double>(static_cast<size_t>(2 * std::max<int64_t>(chunks, 1)));
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t k = 0; k < chunks; ++k) {
+    double sl = 0.0, sw = 0.0;
+    const int64_t i1 = std::min(N, (k + 1) * kRowChunk);
+    for (int64_t i = k * kRowChunk; i < i1; ++i) {
+      float m, lsum;
+      row_stats(z + i * C, C, m, lsum);
+      stats[2 * i] = m;
+      stats[2 * i + 1] = lsum;
+      const int32_t y = labels[i];
+      if (y == ignore_index) continue;
+      const double w = weights ? weights[y] : 1.0;
+      sl += w * -static_cast<double>(log_p(z[i * C + y], m, lsum));
+      sw += w;
+    }
+    part[2 * k] = sl;
+    part[2 * k + 1] = sw;
+  }
+  double sl = 0.0, sw = 0.0;
+  for (int64_t k = 0; k < chunks; ++k) {
+    sl += part[2 * k];
+    sw += part[2 * k + 1];
+  }
+  *total_weight = sw;
+  // No row counts: the loss is 0, not 0 / 0. A NaN logit in a counted row still gives NaN.
+  *loss = sw > 0.0 ? static_cast<float>(sl / sw) : 0.0f;
+}
+
+void cross_entropy_backward(float* dz, float dloss, const float* z, const float* stats, const int32_t* labels,
+                            const float* weights, double total_weight, int64_t N, int64_t C, int32_t ignore_index) {
+  if (!(total_weight > 0.0)) return;
+  const double scale = static_cast<double>(dloss) / total_weight;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    const int32_t y = labels[i];
+    if (y == ignore_index) continue;
+    const float coef = static_cast<float>(scale * (weights ? weights[y] : 1.0f));
+    const float m = stats[2 * i], lsum = stats[2 * i + 1];
+    float* dr = dz + i * C;
+    const float* zr = z + i * C;
+    for (int64_t c = 0; c < C; ++c) dr[c] += coef * std::exp(log_p(zr[c], m, lsum));
+    dr[y] -= coef;
+  }
+}
+
+void soft_cross_entropy_forward(float* out, float* stats, const float* z, const float* q, int64_t N, int64_t C) {
+  check_rows(N, C, "soft_cross_entropy");
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    float m, lsum;
+    row_stats(z + i * C, C, m, lsum);
+    stats[2 * i] = m;
+    stats[2 * i + 1] = lsum;
+    float s = 0.0f;
+    for (int64_t c = 0; c < C; ++c) s -= q[i * C + c] * log_p(z[i * C + c], m, lsum);
+    out[i] = s;
+  }
+}
+
+void soft_cross_entropy_backward(float* dz, const float* dout, const float* z, const float* stats, const float* q,
+                                 int64_t N, int64_t C) {
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    const float* qr = q + i * C;
+    float Q = 0.0f;
+    for (int64_t c = 0; c < C; ++c) Q += qr[c];
+    const float m = stats[2 * i], lsum = stats[2 * i + 1], g = dout[i];
+    for (int64_t c = 0; c < C; ++c)
+      dz[i * C + c] += g * (std::exp(log_p(z[i * C + c], m, lsum)) * Q - qr[c]);
+  }
+}
+
+void entropy_forward(float* out, float* stats, const float* z, int64_t N, int64_t C) {
+  check_rows(N, C, "entropy");
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    float m, lsum;
+    row_stats(z + i * C, C, m, lsum);
+    stats[2 * i] = m;
+    stats[2 * i + 1] = lsum;
+    float h = 0.0f;
+    for (int64_t c = 0; c < C; ++c) {
+      const float l = log_p(z[i * C + c], m, lsum);
+      h -= std::exp(l) * l;
+    }
+    out[i] = h;
+  }
+}
+
+void entropy_backward(float* dz, const float* dout, const float* z, const float* stats, const float* h, int64_t N,
+                      int64_t C) {
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    const float m = stats[2 * i], lsum = stats[2 * i + 1], g = dout[i], hi = h[i];
+    for (int64_t c = 0; c < C; ++c) {
+      const float l = log_p(z[i * C + c], m, lsum);
+      dz[i * C + c] -= g * std::exp(l) * (l + hi);
+    }
+  }
+}
+
+void kl_div_forward(float* out, float* stats, const float* p, const float* z, int64_t N, int64_t C) {
+  check_rows(N, C, "kl_div");
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < N; ++i) {
+    float m, lsum;
+    row_stats(z + i * C, C, m, lsum);
+    stats[2 * i] = m;
+    stats[2 * i + 1] = lsum;
+    float s = 0.0f;
+    for (int64_t c = 0; c < C; ++c) {
+      const float pc = p[i * C + c];
+      if (pc != 0.0f) s += pc * (std::log(pc) - log_p(z[i * C + c], m, lsum));  // NaN != 0: it propagates
+    }
+    out[i] = s;
+  }
+}
+
+void kl_div_backward(float* dz, const float* dout, const float* z, const float* stats, const float* p, int64_t N,
+                     int64_t C) {
+  // d/dz of -sum_c p_c log q_c (the p log p term does not depend on z).
+  soft_cross_entropy_backward(dz, dout, z, stats, p, N, C);
+}
+
+// ---- references ------------------------------------------------------------------------
+
+void softmax_forward_reference(float* p, const float* z, int64_t N, int64_t C) {
+  std::vector<double> ls(C);
+  for (int64_t i = 0; i < N; ++i) {
+    row_log_softmax(ls.data(), z + i * C, C);
+    for (int64_t c = 0; c < C; ++c) p[i * C + c] = static_cast<float>(std::exp(ls[c]));
+  }
+}
+
+void log_softmax_forward_reference(float* out, const float* z, int64_t N, int64_t C) {
+  std::vector<double> ls(C);
+  for (int64_t i = 0; i < N; ++i) {
+    row_log_softmax(ls.data(), z + i * C, C);
+    for (int64_t c = 0; c < C; ++c) out[i * C + c] = static_cast<float>(ls[c]);
+  }
+}
+
+// Softmax Jacobian J_jc = p_j (delta_jc - p_c), applied explicitly.
+void softmax_backward_reference(float* dz, const float* z, const float* dp, int64_t N, int64_t C) {
+  std::vector<double> ls(C);
+  for (int64_t i = 0; i < N; ++i) {
+    row_log_softmax(ls.data(), z + i * C, C);
+    for (int64_t c = 0; c < C; ++c) {
+      double acc = 0.0;
+      for (int64_t j = 0; j < C; ++j)
+        acc += dp[i * C + j] * std::exp(ls[j]) * ((j == c ? 1.0 : 0.0) - std::exp(ls[c]));
+      dz[i * C + c] += static_cast<float>(acc);
+    }
+  }
+}
+
+void log_softmax_backward_reference(float* dz, const float* z, const float* dls, int64_t N, int64_t C) {
+  std::vector<double> ls(C), g(C);
+  for (int64_t i = 0; i < N; ++i) {
+    row_log_softmax(ls.data(), z + i * C, C);
+    for (int64_t c = 0; c < C; ++c) g[c] = dls[i * C + c];
+    row_through_log_softmax(dz + i * C, g.data(), ls.data(), C);
+  }
+}
+
+float cross_entropy_forward_reference(const float* z, const int32_t* labels, const float* weights, int64_t N,
+                                      int64_t C, int32_t ignore_index) {
+  std::vector<double> ls(C);
+  double sl = 0.0, sw = 0.0;
+  for (int64_t i = 0; i < N; ++i) {
+    if (labels[i] == ignore_index) continue;
+    row_log_softmax(ls.data(), z + i * C, C);
+    const double w = weights ? weights[labels[i]] : 1.0;
+    sl -= w * ls[labels[i]];
+    sw += w;
+  }
+  return sw > 0.0 ? static_cast<float>(sl / sw) : 0.0f;
+}
+
+void cross_entropy_backward_reference(float* dz, float dloss, const float* z, const int32_t* labels,
+                                      const float* weights, int64_t N, int64_t C, int32_t ignore_index) {
+  double sw = 0.0;
+  for (int64_t i = 0; i < N; ++i)
+    if (labels[i] != ignore_index) sw += weights ? weights[labels[i]] : 1.0;
+  if (sw == 0.0) return;
+  std::vector<double> ls(C), g(C);
+  for (int64_t i = 0; i < N; ++i) {
+    if (labels[i] == ignore_index) continue;
+    row_log_softmax(ls.data(), z + i * C, C);
+    for (int64_t c = 0; c < C; ++c) g[c] = 0.0;
+    g[labels[i]] = -dloss * (weights ? weights[labels[i]] : 1.0) / sw;  // d loss / d ls_y
+    row_through_log_softmax(dz + i * C, g.data(), ls.data(), C);
+  }
+}
+
+void soft_cross_entropy_forward_reference(float* out, const float* z, const float* q, int64_t N, int64_t C) {
+  std::vector<double> ls(C);
+  for (int64_t i = 0; i < N; ++i) {
+    row_log_softmax(ls.data(), z + i * C, C);
+    double s = 0.0;
+    for (int64_t c = 0; c < C; ++c) s -= q[i * C + c] * ls[c];
+    out[i] = static_cast<float>(s);
+  }
+}
+
+void soft_cross_entropy_backward_reference(float* dz, const float* dout, const float* z, const float* q, int64_t N,
+                                           int64_t C) {
+  std::vector<double> ls(C), g(C);
+  for (int64_t i = 0; i < N; ++i) {
+    row_log_softmax(ls.data(), z + i * C, C);
+    for (int64_t c = 0; c < C; ++c) g[c] = -static_cast<double>(dout[i]) * q[i * C + c];
+    row_through_log_softmax(dz + i * C, g.data(), ls.data(), C);
+  }
+}
+
+void entropy_forward_reference(float* out, const float* z, int64_t N, int64_t C) {
+  std::vector<double> ls(C);
+  for (int64_t i = 0; i < N; ++i) {
+    row_log_softmax(ls.data(), z + i * C, C);
+    double h = 0.0;
+    for (int64_t c = 0; c < C; ++c) h -= std::exp(ls[c]) * ls[c];
+    out[i] = static_cast<float>(h);
+  }
+}
+
+// H = -sum_j exp(ls_j) ls_j, so dH / d ls_j = -exp(ls_j) (ls_j + 1).
+void entropy_backward_reference(float* dz, const float* dout, const float* z, int64_t N, int64_t C) {
+  std::vector<double> ls(C), g(C);
+  for (int64_t i = 0; i < N; ++i) {
+    row_log_softmax(ls.data(), z + i * C, C);
+    for (int64_t c = 0; c < C; ++c) g[c] = -static_cast<double>(dout[i]) * std::exp(ls[c]) * (ls[c] + 1.0);
+    row_through_log_softmax(dz + i * C, g.data(), ls.data(), C);
+  }
+}
+
+void kl_div_forward_reference(float* out, const float* p, const float* z, int64_t N, int64_t C) {
+  std::vector<double> ls(C);
+  for (int64_t i = 0; i < N; ++i) {
+    row_log_softmax(ls.data(), z + i * C, C);
+    double s = 0.0;
+    for (int64_t c = 0; c < C; ++c) {
+      const double pc = p[i * C + c];
+      if (pc != 0.0) s += pc * (std::log(pc) - ls[c]);
+    }
+    out[i] = static_cast<float>(s);
+  }
+}
+
+void kl_div_backward_reference(float* dz, const float* dout, const float* p, const float* z, int64_t N, int64_t C) {
+  soft_cross_entropy_backward_reference(dz, dout, z, p, N, C);
+}
+
+}  // namespace comac::kernels
