@@ -8,6 +8,11 @@
 namespace comac::kernels {
 
 namespace {
+// Below this many elements of work a parallel region costs more than it saves.
+constexpr int64_t kParallelMin = 32768;
+}  // namespace
+
+namespace {
 constexpr int64_t kChunk = 16384;  // floats of output per task: both threads get work at N = 1
 
 // Splits the flat output range of chunk k into runs that lie in one row of a or of b and
@@ -34,7 +39,7 @@ void for_each_run(int64_t k, int64_t total, int64_t na, int64_t nb, Run run) {
 
 void concat_forward(float* y, const float* a, const float* b, int64_t outer, int64_t na, int64_t nb) {
   const int64_t total = outer * (na + nb), chunks = (total + kChunk - 1) / kChunk;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (total > kParallelMin)
   for (int64_t k = 0; k < chunks; ++k)
     for_each_run(k, total, na, nb, [&](int64_t o, bool is_a, int64_t s, int64_t len) {
       std::memcpy(y + o, (is_a ? a : b) + s, sizeof(float) * len);
@@ -43,7 +48,7 @@ void concat_forward(float* y, const float* a, const float* b, int64_t outer, int
 
 void concat_backward(float* da, float* db, const float* dy, int64_t outer, int64_t na, int64_t nb) {
   const int64_t total = outer * (na + nb), chunks = (total + kChunk - 1) / kChunk;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (total > kParallelMin)
   for (int64_t k = 0; k < chunks; ++k)
     for_each_run(k, total, na, nb, [&](int64_t o, bool is_a, int64_t s, int64_t len) {
       float* g = is_a ? da : db;

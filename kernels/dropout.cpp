@@ -9,6 +9,11 @@
 namespace comac::kernels {
 
 namespace {
+// Below this many elements of work a parallel region costs more than it saves.
+constexpr int64_t kParallelMin = 32768;
+}  // namespace
+
+namespace {
 void check_p(float p) {
   COMAC_CHECK(p >= 0.0f && p <= 1.0f, "dropout: probability ", p, " outside [0, 1]");
 }
@@ -27,7 +32,7 @@ void dropout_forward(float* y, float* mask, const float* x, int64_t n, float p, 
   check_p(p);
   const float scale = keep_scale(p);
   const int64_t chunks = (n + kDropoutChunk - 1) / kDropoutChunk;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (n > kParallelMin)
   for (int64_t k = 0; k < chunks; ++k) {
     Rng rng(dropout_chunk_seed(seed, k));
     const int64_t i1 = std::min(n, (k + 1) * kDropoutChunk);

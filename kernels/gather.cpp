@@ -8,6 +8,11 @@
 namespace comac::kernels {
 
 namespace {
+// Below this many elements of work a parallel region costs more than it saves.
+constexpr int64_t kParallelMin = 32768;
+}  // namespace
+
+namespace {
 constexpr int64_t kPointBlock = 256;  // points per forward task
 constexpr int64_t kTile = 32;         // transpose tile side
 }  // namespace
@@ -24,7 +29,7 @@ void gather_pixels_forward(float* y, const float* x, const int32_t* pix, int64_t
                            int64_t W) {
   check_pixels(pix, M, H, W);
   const int64_t HW = H * W, blocks = (M + kPointBlock - 1) / kPointBlock;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (M * C > kParallelMin)
   for (int64_t b = 0; b < blocks; ++b) {
     const int64_t m1 = std::min(M, (b + 1) * kPointBlock);
     for (int64_t m = b * kPointBlock; m < m1; ++m) {
@@ -39,7 +44,7 @@ void gather_pixels_backward(float* dx, const float* dy, const int32_t* pix, int6
                             int64_t W) {
   check_pixels(pix, M, H, W);
   const int64_t HW = H * W;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (M * C > kParallelMin)
   for (int64_t c = 0; c < C; ++c) {
     float* g = dx + c * HW;
     for (int64_t m = 0; m < M; ++m) g[static_cast<int64_t>(pix[2 * m]) * W + pix[2 * m + 1]] += dy[m * C + c];
@@ -49,7 +54,7 @@ void gather_pixels_backward(float* dx, const float* dy, const int32_t* pix, int6
 // Tiles of kTile x kTile (channels x pixels), each written by one task.
 void nchw_to_rows_forward(float* y, const float* x, int64_t N, int64_t C, int64_t HW) {
   const int64_t tc = (C + kTile - 1) / kTile, tp = (HW + kTile - 1) / kTile, tiles = N * tc * tp;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C * HW > kParallelMin)
   for (int64_t t = 0; t < tiles; ++t) {
     const int64_t n = t / (tc * tp), c0 = (t / tp % tc) * kTile, p0 = t % tp * kTile;
     const int64_t c1 = std::min(C, c0 + kTile), p1 = std::min(HW, p0 + kTile);
@@ -62,7 +67,7 @@ void nchw_to_rows_forward(float* y, const float* x, int64_t N, int64_t C, int64_
 
 void nchw_to_rows_backward(float* dx, const float* dy, int64_t N, int64_t C, int64_t HW) {
   const int64_t tc = (C + kTile - 1) / kTile, tp = (HW + kTile - 1) / kTile, tiles = N * tc * tp;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C * HW > kParallelMin)
   for (int64_t t = 0; t < tiles; ++t) {
     const int64_t n = t / (tc * tp), c0 = (t / tp % tc) * kTile, p0 = t % tp * kTile;
     const int64_t c1 = std::min(C, c0 + kTile), p1 = std::min(HW, p0 + kTile);

@@ -9,6 +9,11 @@
 namespace comac::kernels {
 
 namespace {
+// Below this many elements of work a parallel region costs more than it saves.
+constexpr int64_t kParallelMin = 32768;
+}  // namespace
+
+namespace {
 // The window update shared by the fast and the reference kernels: a strictly larger value
 // replaces the best (first max wins ties); the first NaN replaces a non-NaN best and stays.
 inline void take(float v, int32_t i, float& best, int32_t& arg) {
@@ -62,7 +67,7 @@ void max_pool2d_forward(float* y, int32_t* argmax, const float* x, const PoolDim
   check_pool_dims(d);
   const int64_t Ho = d.out_h(), Wo = d.out_w(), planes = d.N * d.C, HW = d.H * d.W;
   const bool k3 = d.kw == 3;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (planes * Ho * Wo * d.kh * d.kw > kParallelMin)
   for (int64_t t = 0; t < planes * Ho; ++t) {
     const int64_t pl = t / Ho, oh = t % Ho;
     const int64_t r0 = oh * d.sh - d.ph;
@@ -80,7 +85,7 @@ void max_pool2d_forward(float* y, int32_t* argmax, const float* x, const PoolDim
 // order, so the sums are the same at any thread count.
 void max_pool2d_backward(float* dx, const float* dy, const int32_t* argmax, const PoolDims& d) {
   const int64_t planes = d.N * d.C, HW = d.H * d.W, HWo = d.out_h() * d.out_w();
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (planes * HW > kParallelMin)
   for (int64_t pl = 0; pl < planes; ++pl) {
     float* g = dx + pl * HW;
     const float* gy = dy + pl * HWo;

@@ -10,6 +10,11 @@
 namespace comac::kernels {
 
 namespace {
+// Below this many elements of work a parallel region costs more than it saves.
+constexpr int64_t kParallelMin = 32768;
+}  // namespace
+
+namespace {
 void check_dims(const ResizeDims& d, const char* op) {
   COMAC_CHECK(d.planes >= 0 && d.in_h >= 1 && d.in_w >= 1 && d.out_h >= 1 && d.out_w >= 1, op, ": ", d.planes,
               " planes of ", d.in_h, "x", d.in_w, " to ", d.out_h, "x", d.out_w, ": sizes must be positive");
@@ -50,7 +55,7 @@ void resize_nearest_forward(float* y, const float* x, const ResizeDims& d) {
   int32_t* col = arena.alloc<int32_t>(d.out_w);
   for (int64_t j = 0; j < d.out_w; ++j) col[j] = static_cast<int32_t>(nearest_src(j, d.in_w, d.out_w));
   const int64_t rows = d.planes * d.out_h;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (rows * d.out_w > kParallelMin)
   for (int64_t t = 0; t < rows; ++t) {
     const int64_t pl = t / d.out_h, oh = t % d.out_h;
     const float* xr = x + (pl * d.in_h + nearest_src(oh, d.in_h, d.out_h)) * d.in_w;
@@ -79,7 +84,7 @@ void resize_nearest_backward(float* dx, const float* dy, const ResizeDims& d) {
   firsts(fr, d.in_h, d.out_h);
   firsts(fc, d.in_w, d.out_w);
   const int64_t rows = d.planes * d.in_h;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (rows * d.in_w + d.planes * d.out_h * d.out_w > kParallelMin)
   for (int64_t t = 0; t < rows; ++t) {
     const int64_t pl = t / d.in_h, h = t % d.in_h;
     float* g = dx + t * d.in_w;
@@ -101,7 +106,7 @@ void resize_bilinear_forward(float* y, const float* x, const ResizeDims& d) {
   Tap* col = arena.alloc<Tap>(d.out_w);
   for (int64_t j = 0; j < d.out_w; ++j) col[j] = bilinear_tap(j, d.in_w, d.out_w);
   const int64_t rows = d.planes * d.out_h;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (rows * d.out_w > kParallelMin)
   for (int64_t t = 0; t < rows; ++t) {
     const int64_t pl = t / d.out_h, oh = t % d.out_h;
     const Tap r = bilinear_tap(oh, d.in_h, d.out_h);
@@ -125,7 +130,7 @@ void resize_bilinear_backward(float* dx, const float* dy, const ResizeDims& d) {
   Tap* row = arena.alloc<Tap>(d.out_h);
   for (int64_t j = 0; j < d.out_w; ++j) col[j] = bilinear_tap(j, d.in_w, d.out_w);
   for (int64_t i = 0; i < d.out_h; ++i) row[i] = bilinear_tap(i, d.in_h, d.out_h);
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (d.planes * d.out_h * d.out_w > kParallelMin)
   for (int64_t pl = 0; pl < d.planes; ++pl) {
     for (int64_t oh = 0; oh < d.out_h; ++oh) {
       const Tap r = row[oh];

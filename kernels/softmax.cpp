@@ -11,6 +11,11 @@
 namespace comac::kernels {
 
 namespace {
+// Below this many elements of work a parallel region costs more than it saves.
+constexpr int64_t kParallelMin = 32768;
+}  // namespace
+
+namespace {
 constexpr int64_t kRowChunk = 256;  // rows per partial sum of a loss reduction
 
 // Max and log-sum-exp offset of one row. A NaN anywhere makes logsum NaN: either it is the
@@ -54,7 +59,7 @@ void row_through_log_softmax(float* dz, const double* g, const double* ls, int64
 
 void softmax_forward(float* p, const float* z, int64_t N, int64_t C) {
   check_rows(N, C, "softmax");
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     const float* zr = z + i * C;
     float* pr = p + i * C;
@@ -68,7 +73,7 @@ void softmax_forward(float* p, const float* z, int64_t N, int64_t C) {
 }
 
 void softmax_backward(float* dz, const float* p, const float* dp, int64_t N, int64_t C) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     const float* pr = p + i * C;
     const float* gr = dp + i * C;
@@ -81,7 +86,7 @@ void softmax_backward(float* dz, const float* p, const float* dp, int64_t N, int
 
 void log_softmax_forward(float* ls, const float* z, int64_t N, int64_t C) {
   check_rows(N, C, "log_softmax");
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     float m, lsum;
     row_stats(z + i * C, C, m, lsum);
@@ -90,7 +95,7 @@ void log_softmax_forward(float* ls, const float* z, int64_t N, int64_t C) {
 }
 
 void log_softmax_backward(float* dz, const float* ls, const float* dls, int64_t N, int64_t C) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     const float* g = dls + i * C;
     float s = 0.0f;
@@ -114,7 +119,7 @@ void cross_entropy_forward(float* loss, float* stats, double* total_weight, cons
   Arena& arena = thread_arena();
   Arena::Scope scope(arena);
   double* part = arena.alloc<double>(static_cast<size_t>(2 * std::max<int64_t>(chunks, 1)));
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t k = 0; k < chunks; ++k) {
     double sl = 0.0, sw = 0.0;
     const int64_t i1 = std::min(N, (k + 1) * kRowChunk);
@@ -146,7 +151,7 @@ void cross_entropy_backward(float* dz, float dloss, const float* z, const float*
                             const float* weights, double total_weight, int64_t N, int64_t C, int32_t ignore_index) {
   if (!(total_weight > 0.0)) return;
   const double scale = static_cast<double>(dloss) / total_weight;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     const int32_t y = labels[i];
     if (y == ignore_index) continue;
@@ -161,7 +166,7 @@ void cross_entropy_backward(float* dz, float dloss, const float* z, const float*
 
 void soft_cross_entropy_forward(float* out, float* stats, const float* z, const float* q, int64_t N, int64_t C) {
   check_rows(N, C, "soft_cross_entropy");
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     float m, lsum;
     row_stats(z + i * C, C, m, lsum);
@@ -175,7 +180,7 @@ void soft_cross_entropy_forward(float* out, float* stats, const float* z, const 
 
 void soft_cross_entropy_backward(float* dz, const float* dout, const float* z, const float* stats, const float* q,
                                  int64_t N, int64_t C) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     const float* qr = q + i * C;
     float Q = 0.0f;
@@ -188,7 +193,7 @@ void soft_cross_entropy_backward(float* dz, const float* dout, const float* z, c
 
 void entropy_forward(float* out, float* stats, const float* z, int64_t N, int64_t C) {
   check_rows(N, C, "entropy");
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     float m, lsum;
     row_stats(z + i * C, C, m, lsum);
@@ -205,7 +210,7 @@ void entropy_forward(float* out, float* stats, const float* z, int64_t N, int64_
 
 void entropy_backward(float* dz, const float* dout, const float* z, const float* stats, const float* h, int64_t N,
                       int64_t C) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     const float m = stats[2 * i], lsum = stats[2 * i + 1], g = dout[i], hi = h[i];
     for (int64_t c = 0; c < C; ++c) {
@@ -217,7 +222,7 @@ void entropy_backward(float* dz, const float* dout, const float* z, const float*
 
 void kl_div_forward(float* out, float* stats, const float* p, const float* z, int64_t N, int64_t C) {
   check_rows(N, C, "kl_div");
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     float m, lsum;
     row_stats(z + i * C, C, m, lsum);
