@@ -1,0 +1,117 @@
+#include "autograd/ops/softmax.h"
+
+#include "autograd/ops/basic.h"
+#include "autograd/tape.h"
+
+namespace comac::ag {
+
+namespace k = comac::kernels;
+
+namespace {
+void check_logits(const Var& z, const char* op) {
+  COMAC_CHECK(z.defined() && z.dim() == 2 && z.size(1) >= 1, op, ": logits shape ",
+              z.defined() ? z.shape().str() : std::string("undefined"), ", expected [N, C] with C >= 1");
+}
+void check_target(const Tensor& t, const Var& z, const char* op) {
+  COMAC_CHECK(t.defined() && t.shape() == z.shape(), op, ": target shape ",
+              t.defined() ? t.shape().str() : std::string("undefined"), " differs from logits ", z.shape().str());
+}
+// Mean over rows; an empty batch gives a constant 0 rather than 0 / 0.
+Var mean_rows(const Var& rows) {
+  if (rows.numel() == 0) return Var(Tensor::zeros({1}));
+  return mean(rows);
+}
+
+// Per-row loss op: fwd(out, stats, z, target) and bwd(dz, dout, z, stats, target, out).
+template <class Fwd, class Bwd>
+Var row_loss(const char* op, const Var& z, const Tensor& target, Fwd fwd, Bwd bwd) {
+  const int64_t N = z.size(0), C = z.size(1);
+  Tensor out = Tensor::empty({N}), stats = Tensor::empty({N, 2});
+  fwd(out.data(), stats.data(), z.value().data(), target.defined() ? target.data() : nullptr, N, C);
+  return make_result(op, std::move(out), needs_grad({&z}), [z, target, stats, N, C, bwd](Node* o) {
+    bwd(z.grad_buffer().data(), o->grad.data(), z.value().data(), stats.data(),
+        target.defined() ? target.data() : nullptr, o->value.data(), N, C);
+  });
+}
+}  // namespace
+
+Var softmax(const Var& z) {
+  check_logits(z, "softmax");
+  const int64_t N = z.size(0), C = z.size(1);
+  Tensor p = Tensor::empty(z.shape());
+  k::softmax_forward(p.data(), z.value().data(), N, C);
+  return make_result("softmax", std::move(p), needs_grad({&z}), [z, N, C](Node* o) {
+    k::softmax_backward(z.grad_buffer().data(), o->value.data(), o->grad.data(), N, C);
+  });
+}
+
+Var log_softmax(const Var& z) {
+  check_logits(z, "log_softmax");
+  const int64_t N = z.size(0), C = z.size(1);
+  Tensor ls = Tensor::empty(z.shape());
+  k::log_softmax_forward(ls.data(), z.value().data(), N, C);
+  return make_result("log_softmax", std::move(ls), needs_grad({&z}), [z, N, C](Node* o) {
+    k::log_softmax_backward(z.grad_buffer().data(), o->value.data(), o->grad.data(), N, C);
+  });
+}
+
+Var cross_entropy(const Var& z, const IntTensor& labels, const Tensor& weights, int32_t ignore_index) {
+  check_logits(z, "cross_entropy");
+  const int64_t N = z.size(0), C = z.size(1);
+  COMAC_CHECK(labels.defined() && labels.dim() == 1 && labels.numel() == N, "cross_entropy: labels shape ",
+              labels.defined() ? labels.shape().str() : std::string("undefined"), " for logits ",
+              z.shape().str(), ", expected [", N, "]");
+  if (weights.defined()) check_shape(weights, {C}, "cross_entropy class weights");
+  Tensor loss = Tensor::empty({1}), stats = Tensor::empty({N, 2});
+  double total_weight = 0.0;
+  const float* w = weights.defined() ? weights.data() : nullptr;
+  k::cross_entropy_forward(loss.data(), stats.data(), &total_weight, z.value().data(), labels.data(), w, N, C,
+                           ignore_index);
+  return make_result("cross_entropy", std::move(loss), needs_grad({&z}),
+                     [z, labels, weights, stats, total_weight, N, C, ignore_index](Node* o) {
+                       k::cross_entropy_backward(z.grad_buffer().data(), o->grad[0], z.value().data(),
+                                                 stats.data(), labels.data(),
+                                                 weights.defined() ? weights.data() : nullptr, total_weight, N, C,
+                                                 ignore_index);
+                     });
+}
+
+Var soft_cross_entropy_rows(const Var& z, const Tensor& q) {
+  check_logits(z, "soft_cross_entropy");
+  check_target(q, z, "soft_cross_entropy");
+  return row_loss(
+      "soft_cross_entropy", z, q,
+      [](float* out, float* st, const float* zz, const float* t, int64_t N, int64_t C) {
+        k::soft_cross_entropy_forward(out, st, zz, t, N, C);
+      },
+      [](float* dz, const float* g, const float* zz, const float* st, const float* t, const float*, int64_t N,
+         int64_t C) { k::soft_cross_entropy_backward(dz, g, zz, st, t, N, C); });
+}
+Var soft_cross_entropy(const Var& z, const Tensor& q) { return mean_rows(soft_cross_entropy_rows(z, q)); }
+
+Var entropy(const Var& z) {
+  check_logits(z, "entropy");
+  return row_loss(
+      "entropy", z, Tensor(),
+      [](float* out, float* st, const float* zz, const float*, int64_t N, int64_t C) {
+        k::entropy_forward(out, st, zz, N, C);
+      },
+      [](float* dz, const float* g, const float* zz, const float* st, const float*, const float* h, int64_t N,
+         int64_t C) { k::entropy_backward(dz, g, zz, st, h, N, C); });
+}
+Var entropy_mean(const Var& z) { return mean_rows(entropy(z)); }
+
+Var kl_div_rows(const Tensor& p, const Var& z) {
+  check_logits(z, "kl_div");
+  check_target(p, z, "kl_div");
+  return row_loss(
+      "kl_div", z, p,
+      [](float* out, float* st, const float* zz, const float* t, int64_t N, int64_t C) {
+        k::kl_div_forward(out, st, t, zz, N, C);
+      },
+      [](float* dz, const float* g, const float* zz, const float* st, const float* t, const float*, int64_t N,
+         int64_t C) { k::kl_div_backward(dz, g, zz, st, t, N, C); });
+}
+Var kl_div(const Tensor& p, const Var& z) { return mean_rows(kl_div_rows(p, z)); }
+
+}  // namespace comac::ag
