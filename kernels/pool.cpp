@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "tensor/arena.h"
 #include "tensor/error.h"
 #include "tensor/threads.h"
 
@@ -23,28 +24,95 @@ inline void take(float v, int32_t i, float& best, int32_t& arg) {
   }
 }
 
-// One output row of one plane. Rows [r0, r1) of the input are inside the image; for the
-// columns, the interior outputs (window fully inside) take a loop of compile-time length KW
-// (0: the runtime kw), the border ones a clipped loop.
-template <int KW>
-void pool_row(float* y, int32_t* am, const float* x, int64_t r0, int64_t r1, const PoolDims& d) {
-  const int64_t Wo = d.out_w(), W = d.W, kw = KW > 0 ? KW : d.kw;
-  for (int64_t ow = 0; ow < Wo; ++ow) {
-    const int64_t c0 = ow * d.sw - d.pw;
-    const int64_t lo = std::max<int64_t>(c0, 0), hi = std::min<int64_t>(c0 + kw, W);
-    float best = -INFINITY;
-    int32_t arg = static_cast<int32_t>(r0 * W + lo);
-    if (lo == c0 && hi == c0 + kw) {
-      for (int64_t r = r0; r < r1; ++r) {
-        const float* xr = x + r * W + c0;
-        for (int64_t j = 0; j < kw; ++j) take(xr[j], static_cast<int32_t>(r * W + c0 + j), best, arg);
+// Sticky-NaN max step: a strictly larger value or a first NaN replaces m; a NaN m stays.
+// Written with & and | (not && / ||) so that it compiles to a blend, not a branch.
+inline bool replaces(float v, float m) { return (v > m) | ((v != v) & (m == m)); }
+
+inline int64_t floor_div(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+// Scratch for one output row: column maxima and their first rows, and the same split into
+// stride phases with -inf / INT32_MAX padding on both sides.
+struct RowScratch {
+  float* cm;
+  int32_t* ar;
+  float* pv;    // [sw][L] phase values
+  int32_t* pk;  // [sw][L] phase keys (flat index h * W + w)
+  float* m;     // [Wo]
+  int32_t* best;
+  int64_t L, off;
+};
+
+// One output row of one plane, separably.
+// 1. Vertical: for every input column, the max over the window's rows [r0, r1) and (for the
+//    argmax) the first row holding it, a contiguous loop that vectorises.
+// 2. Phases: column c = sw * j + phi goes to phase phi, slot j (+ off); outside the image the
+//    slot holds -inf (padding never wins) and key INT32_MAX.
+// 3. Horizontal: window tap k of output ow reads column sw * ow - pw + k, i.e. phase
+//    (k - pw) mod sw at slot ow + floor((k - pw) / sw): for a fixed k a contiguous run, so each
+//    tap is one vectorised pass over the outputs.
+// 4. Argmax: the smallest key among the taps whose column max equals the window max, which
+//    is the first max in row-major order (ties: the row first, then the column). The output
+//    is then the element itself.
+void pool_row(float* y, int32_t* am, const float* x, int64_t r0, int64_t r1, const PoolDims& d, RowScratch& s) {
+  const int64_t W = d.W, Wo = d.out_w(), sw = d.sw, L = s.L;
+  float* cm = s.cm;
+  int32_t* ar = s.ar;
+  const float* x0 = x + r0 * W;
+  for (int64_t w = 0; w < W; ++w) cm[w] = x0[w];
+  if (am) {
+    for (int64_t w = 0; w < W; ++w) ar[w] = static_cast<int32_t>(r0);
+    for (int64_t r = r0 + 1; r < r1; ++r) {
+      const float* xr = x + r * W;
+      const int32_t rr = static_cast<int32_t>(r);
+      for (int64_t w = 0; w < W; ++w) {
+        const bool u = replaces(xr[w], cm[w]);
+        cm[w] = u ? xr[w] : cm[w];
+        ar[w] = u ? rr : ar[w];
       }
-    } else {
-      for (int64_t r = r0; r < r1; ++r)
-        for (int64_t c = lo; c < hi; ++c) take(x[r * W + c], static_cast<int32_t>(r * W + c), best, arg);
     }
-    y[ow] = best;
-    am[ow] = arg;
+  } else {
+    for (int64_t r = r0 + 1; r < r1; ++r) {
+      const float* xr = x + r * W;
+      for (int64_t w = 0; w < W; ++w) cm[w] = replaces(xr[w], cm[w]) ? xr[w] : cm[w];
+    }
+  }
+  for (int64_t phi = 0; phi < sw; ++phi) {
+    float* pv = s.pv + phi * L;
+    int32_t* pk = s.pk + phi * L;
+    for (int64_t j = 0; j < L; ++j) {
+      const int64_t c = sw * (j - s.off) + phi;
+      const bool in = c >= 0 && c < W;
+      pv[j] = in ? cm[c] : -INFINITY;
+      if (am) pk[j] = in ? static_cast<int32_t>(ar[c] * W + c) : INT32_MAX;
+    }
+  }
+  float* m = s.m;
+  for (int64_t ow = 0; ow < Wo; ++ow) m[ow] = -INFINITY;
+  for (int64_t k = 0; k < d.kw; ++k) {
+    const int64_t phi = floor_div(k - d.pw, sw) * -sw + (k - d.pw);  // (k - pw) mod sw
+    const float* pv = s.pv + phi * L + s.off + floor_div(k - d.pw, sw);
+    for (int64_t ow = 0; ow < Wo; ++ow) m[ow] = replaces(pv[ow], m[ow]) ? pv[ow] : m[ow];
+  }
+  if (!am) {
+    for (int64_t ow = 0; ow < Wo; ++ow) y[ow] = m[ow];
+    return;
+  }
+  int32_t* best = s.best;
+  for (int64_t ow = 0; ow < Wo; ++ow) best[ow] = INT32_MAX;
+  for (int64_t k = 0; k < d.kw; ++k) {
+    const int64_t q = floor_div(k - d.pw, sw), phi = (k - d.pw) - q * sw;
+    const float* pv = s.pv + phi * L + s.off + q;
+    const int32_t* pk = s.pk + phi * L + s.off + q;
+    for (int64_t ow = 0; ow < Wo; ++ow) {
+      const bool mnan = m[ow] != m[ow];
+      const bool match = (pv[ow] == m[ow]) | (mnan & (pv[ow] != pv[ow]));
+      const int32_t key = match ? pk[ow] : INT32_MAX;
+      best[ow] = key < best[ow] ? key : best[ow];
+    }
+  }
+  for (int64_t ow = 0; ow < Wo; ++ow) {
+    am[ow] = best[ow];
+    y[ow] = x[best[ow]];  // the element itself (keeps the sign of a zero the reference keeps)
   }
 }
 }  // namespace
@@ -62,22 +130,28 @@ void check_pool_dims(const PoolDims& d) {
 }
 
 // Parallel over (plane, output row): no two iterations write the same output, so the result
-// does not depend on the thread count.
+// does not depend on the thread count. Each iteration takes two rows of scratch from its own
+// thread's arena.
 void max_pool2d_forward(float* y, int32_t* argmax, const float* x, const PoolDims& d) {
   check_pool_dims(d);
   const int64_t Ho = d.out_h(), Wo = d.out_w(), planes = d.N * d.C, HW = d.H * d.W;
-  const bool k3 = d.kw == 3;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (planes * Ho * Wo * d.kh * d.kw > kParallelMin)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (planes * HW > kParallelMin)
   for (int64_t t = 0; t < planes * Ho; ++t) {
     const int64_t pl = t / Ho, oh = t % Ho;
     const int64_t r0 = oh * d.sh - d.ph;
     const int64_t lo = std::max<int64_t>(r0, 0), hi = std::min<int64_t>(r0 + d.kh, d.H);
-    float* yr = y + t * Wo;
-    int32_t* ar = argmax + t * Wo;
-    if (k3)
-      pool_row<3>(yr, ar, x + pl * HW, lo, hi, d);
-    else
-      pool_row<0>(yr, ar, x + pl * HW, lo, hi, d);
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    RowScratch s;
+    s.off = d.pw + 1;
+    s.L = Wo + d.kw + 2 * s.off;
+    s.cm = arena.alloc<float>(d.W);
+    s.ar = arena.alloc<int32_t>(d.W);
+    s.pv = arena.alloc<float>(d.sw * s.L);
+    s.pk = arena.alloc<int32_t>(d.sw * s.L);
+    s.m = arena.alloc<float>(Wo);
+    s.best = arena.alloc<int32_t>(Wo);
+    pool_row(y + t * Wo, argmax ? argmax + t * Wo : nullptr, x + pl * HW, lo, hi, d, s);
   }
 }
 

@@ -21,7 +21,9 @@ struct PoolDims {
 // asks, so that every window holds a real input) and an output of at least 1 x 1.
 void check_pool_dims(const PoolDims& d);
 
-// y, argmax: [N, C, Ho, Wo]; x: [N, C, H, W].
+// y, argmax: [N, C, Ho, Wo]; x: [N, C, H, W]. argmax may be null (inference: the teacher's
+// forward does not need it and skips the index bookkeeping); y is then the same up to the
+// sign of a zero among tied zeros.
 void max_pool2d_forward(float* y, int32_t* argmax, const float* x, const PoolDims& d);
 // dx [N, C, H, W] += dy [N, C, Ho, Wo] routed through argmax.
 void max_pool2d_backward(float* dx, const float* dy, const int32_t* argmax, const PoolDims& d);

@@ -26,7 +26,8 @@ void resize_nearest_backward(float* dx, const float* dy, const ResizeDims& d);
 void resize_bilinear_forward(float* y, const float* x, const ResizeDims& d);
 void resize_bilinear_backward(float* dx, const float* dy, const ResizeDims& d);
 
-// Plain references: source indices computed per element, scatter-form backward.
+// Plain references: source indices computed per element, scatter-form backward (bilinear:
+// accumulated in double).
 void resize_nearest_forward_reference(float* y, const float* x, const ResizeDims& d);
 void resize_nearest_backward_reference(float* dx, const float* dy, const ResizeDims& d);
 void resize_bilinear_forward_reference(float* y, const float* x, const ResizeDims& d);

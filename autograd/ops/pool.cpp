@@ -15,9 +15,10 @@ Var max_pool2d(const Var& x, const MaxPoolArgs& a) {
   k::check_pool_dims(d);
   const Shape out{d.N, d.C, d.out_h(), d.out_w()};
   Tensor y = Tensor::empty(out);
-  IntTensor argmax = IntTensor::empty(out);
-  k::max_pool2d_forward(y.data(), argmax.data(), x.value().data(), d);
-  return make_result("max_pool2d", std::move(y), needs_grad({&x}), [x, argmax, d](Node* o) {
+  const bool rg = needs_grad({&x});
+  IntTensor argmax = rg ? IntTensor::empty(out) : IntTensor();  // no indices without a backward
+  k::max_pool2d_forward(y.data(), rg ? argmax.data() : nullptr, x.value().data(), d);
+  return make_result("max_pool2d", std::move(y), rg, [x, argmax, d](Node* o) {
     k::max_pool2d_backward(x.grad_buffer().data(), o->grad.data(), argmax.data(), d);
   });
 }

@@ -46,6 +46,9 @@ TEST(MaxPool, FastMatchesReferenceOverSizesAndGeometries) {
                                       " input ", H, "x", W);
         ASSERT_TRUE(test::bitwise_equal(y, yr)) << where;
         ASSERT_TRUE(same_ints(a, ar)) << where;
+        Tensor yn = Tensor::empty(y.shape());  // inference path, no argmax
+        max_pool2d_forward(yn.data(), nullptr, x.data(), d);
+        ASSERT_TRUE(test::bitwise_equal(yn, yr)) << where << " (no argmax)";
         // The stored index points at the value that was output, inside the window.
         for (int64_t i = 0; i < a.numel(); ++i) {
           const int64_t pl = i / (Ho * Wo), oh = i / Wo % Ho, ow = i % Wo;

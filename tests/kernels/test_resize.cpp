@@ -67,11 +67,13 @@ TEST(ResizeBilinear, FastMatchesReferenceOverSizes) {
           Tensor x = test::random_tensor({3, ih, iw}, rng), y = Tensor::empty({3, oh, ow}), yr = y.clone();
           resize_bilinear_forward(y.data(), x.data(), d);
           resize_bilinear_forward_reference(yr.data(), x.data(), d);
-          ASSERT_LE(test::max_scaled_error(y, yr, 1e-6, 1e-6), 1.0) << ih << "x" << iw << " -> " << oh << "x" << ow;
+          // Same expression as the reference (PyTorch's), so the same bits.
+          ASSERT_TRUE(test::bitwise_equal(y, yr)) << ih << "x" << iw << " -> " << oh << "x" << ow;
           Tensor dy = test::random_tensor(y.shape(), rng), dx = test::random_tensor(x.shape(), rng), dxr = dx.clone();
           resize_bilinear_backward(dx.data(), dy.data(), d);
           resize_bilinear_backward_reference(dxr.data(), dy.data(), d);
-          ASSERT_LE(test::max_scaled_error(dx, dxr, 1e-5, 1e-5), 1.0) << ih << "x" << iw << " -> " << oh << "x" << ow;
+          // float sums of up to (out / in)^2 terms against double ones
+          ASSERT_LE(test::max_scaled_error(dx, dxr, 3e-5, 1e-5), 1.0) << ih << "x" << iw << " -> " << oh << "x" << ow;
         }
 }
 
