@@ -15,6 +15,7 @@ constexpr int64_t kParallelMin = 32768;
 namespace {
 constexpr int64_t kPointBlock = 256;  // points per forward task
 constexpr int64_t kTile = 32;         // transpose tile side
+constexpr int64_t kChannelBlock = 16;  // channels per backward task (64 bytes of a dy row)
 }  // namespace
 
 void check_pixels(const int32_t* pix, int64_t M, int64_t H, int64_t W) {
@@ -40,14 +41,20 @@ void gather_pixels_forward(float* y, const float* x, const int32_t* pix, int64_t
   }
 }
 
+// Parallel over blocks of kChannelBlock channels: a point's gradients for one block are one
+// cache line of dy, and each channel's plane is written by one task only, in point order.
 void gather_pixels_backward(float* dx, const float* dy, const int32_t* pix, int64_t M, int64_t C, int64_t H,
                             int64_t W) {
   check_pixels(pix, M, H, W);
-  const int64_t HW = H * W;
+  const int64_t HW = H * W, blocks = (C + kChannelBlock - 1) / kChannelBlock;
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (M * C > kParallelMin)
-  for (int64_t c = 0; c < C; ++c) {
-    float* g = dx + c * HW;
-    for (int64_t m = 0; m < M; ++m) g[static_cast<int64_t>(pix[2 * m]) * W + pix[2 * m + 1]] += dy[m * C + c];
+  for (int64_t b = 0; b < blocks; ++b) {
+    const int64_t c0 = b * kChannelBlock, c1 = std::min(C, c0 + kChannelBlock);
+    for (int64_t m = 0; m < M; ++m) {
+      float* g = dx + static_cast<int64_t>(pix[2 * m]) * W + pix[2 * m + 1];
+      const float* gy = dy + m * C;
+      for (int64_t c = c0; c < c1; ++c) g[c * HW] += gy[c];
+    }
   }
 }
 

@@ -22,7 +22,7 @@ IntTensor random_pixels(int64_t M, int64_t H, int64_t W, Rng& rng) {
 
 TEST(GatherPixels, FastMatchesReferenceOverSizes) {
   Rng rng(1);
-  for (int64_t C : {1, 3, 16, 64})
+  for (int64_t C : {1, 3, 16, 17, 64})
     for (auto [H, W] : {std::pair<int64_t, int64_t>{1, 1}, {7, 5}, {31, 65}})
       for (int64_t M : {0, 1, 255, 256, 257, 3000}) {
         Tensor x = test::random_tensor({C, H, W}, rng);
