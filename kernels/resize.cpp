@@ -215,14 +215,19 @@ void resize_bilinear_backward(float* dx, const float* dy, const ResizeDims& d) {
   }
 }
 
+namespace {
+// The references' nearest source, floor(dst * in / out) in double (exact at these sizes).
+int64_t nearest_src_double(int64_t i, int64_t in, int64_t out) {
+  return static_cast<int64_t>(std::floor(static_cast<double>(i) * in / out));
+}
+}  // namespace
+
 void resize_nearest_forward_reference(float* y, const float* x, const ResizeDims& d) {
   check_dims(d, "resize_nearest");
   for (int64_t pl = 0; pl < d.planes; ++pl)
     for (int64_t i = 0; i < d.out_h; ++i)
       for (int64_t j = 0; j < d.out_w; ++j) {
-        // floor(dst * in / out) in double: exact for these sizes.
-        const int64_t h = static_cast<int64_t>(std::floor(static_cast<double>(i) * d.in_h / d.out_h));
-        const int64_t w = static_cast<int64_t>(std::floor(static_cast<double>(j) * d.in_w / d.out_w));
+        const int64_t h = nearest_src_double(i, d.in_h, d.out_h), w = nearest_src_double(j, d.in_w, d.out_w);
         y[(pl * d.out_h + i) * d.out_w + j] = x[(pl * d.in_h + h) * d.in_w + w];
       }
 }
@@ -232,8 +237,7 @@ void resize_nearest_backward_reference(float* dx, const float* dy, const ResizeD
   for (int64_t pl = 0; pl < d.planes; ++pl)
     for (int64_t i = 0; i < d.out_h; ++i)
       for (int64_t j = 0; j < d.out_w; ++j) {
-        const int64_t h = static_cast<int64_t>(std::floor(static_cast<double>(i) * d.in_h / d.out_h));
-        const int64_t w = static_cast<int64_t>(std::floor(static_cast<double>(j) * d.in_w / d.out_w));
+        const int64_t h = nearest_src_double(i, d.in_h, d.out_h), w = nearest_src_double(j, d.in_w, d.out_w);
         dx[(pl * d.in_h + h) * d.in_w + w] += dy[(pl * d.out_h + i) * d.out_w + j];
       }
 }

@@ -164,8 +164,11 @@ void cross_entropy_backward(float* dz, float dloss, const float* z, const float*
   }
 }
 
-void soft_cross_entropy_forward(float* out, float* stats, const float* z, const float* q, int64_t N, int64_t C) {
-  check_rows(N, C, "soft_cross_entropy");
+namespace {
+// The per-row loss forwards: row statistics, then out_i = sum_c term(c, log p_ic).
+template <class Term>
+void row_loss_forward(float* out, float* stats, const float* z, int64_t N, int64_t C, const char* op, Term term) {
+  check_rows(N, C, op);
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     float m, lsum;
@@ -173,9 +176,14 @@ void soft_cross_entropy_forward(float* out, float* stats, const float* z, const 
     stats[2 * i] = m;
     stats[2 * i + 1] = lsum;
     float s = 0.0f;
-    for (int64_t c = 0; c < C; ++c) s -= q[i * C + c] * log_p(z[i * C + c], m, lsum);
+    for (int64_t c = 0; c < C; ++c) s += term(i * C + c, log_p(z[i * C + c], m, lsum));
     out[i] = s;
   }
+}
+}  // namespace
+
+void soft_cross_entropy_forward(float* out, float* stats, const float* z, const float* q, int64_t N, int64_t C) {
+  row_loss_forward(out, stats, z, N, C, "soft_cross_entropy", [q](int64_t k, float l) { return -q[k] * l; });
 }
 
 void soft_cross_entropy_backward(float* dz, const float* dout, const float* z, const float* stats, const float* q,
@@ -192,20 +200,7 @@ void soft_cross_entropy_backward(float* dz, const float* dout, const float* z, c
 }
 
 void entropy_forward(float* out, float* stats, const float* z, int64_t N, int64_t C) {
-  check_rows(N, C, "entropy");
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    float m, lsum;
-    row_stats(z + i * C, C, m, lsum);
-    stats[2 * i] = m;
-    stats[2 * i + 1] = lsum;
-    float h = 0.0f;
-    for (int64_t c = 0; c < C; ++c) {
-      const float l = log_p(z[i * C + c], m, lsum);
-      h -= std::exp(l) * l;
-    }
-    out[i] = h;
-  }
+  row_loss_forward(out, stats, z, N, C, "entropy", [](int64_t, float l) { return -std::exp(l) * l; });
 }
 
 void entropy_backward(float* dz, const float* dout, const float* z, const float* stats, const float* h, int64_t N,
@@ -220,21 +215,10 @@ void entropy_backward(float* dz, const float* dout, const float* z, const float*
   }
 }
 
-void kl_div_forward(float* out, float* stats, const float* p, const float* z, int64_t N, int64_t C) {
-  check_rows(N, C, "kl_div");
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    float m, lsum;
-    row_stats(z + i * C, C, m, lsum);
-    stats[2 * i] = m;
-    stats[2 * i + 1] = lsum;
-    float s = 0.0f;
-    for (int64_t c = 0; c < C; ++c) {
-      const float pc = p[i * C + c];
-      if (pc != 0.0f) s += pc * (std::log(pc) - log_p(z[i * C + c], m, lsum));  // NaN != 0: it propagates
-    }
-    out[i] = s;
-  }
+void kl_div_forward(float* out, float* stats, const float* z, const float* p, int64_t N, int64_t C) {
+  // A zero p counts 0 (0 log 0); a NaN p is not zero, so it propagates.
+  row_loss_forward(out, stats, z, N, C, "kl_div",
+                   [p](int64_t k, float l) { return p[k] != 0.0f ? p[k] * (std::log(p[k]) - l) : 0.0f; });
 }
 
 void kl_div_backward(float* dz, const float* dout, const float* z, const float* stats, const float* p, int64_t N,
@@ -354,7 +338,7 @@ void entropy_backward_reference(float* dz, const float* dout, const float* z, in
   }
 }
 
-void kl_div_forward_reference(float* out, const float* p, const float* z, int64_t N, int64_t C) {
+void kl_div_forward_reference(float* out, const float* z, const float* p, int64_t N, int64_t C) {
   std::vector<double> ls(C);
   for (int64_t i = 0; i < N; ++i) {
     row_log_softmax(ls.data(), z + i * C, C);
@@ -367,7 +351,7 @@ void kl_div_forward_reference(float* out, const float* p, const float* z, int64_
   }
 }
 
-void kl_div_backward_reference(float* dz, const float* dout, const float* p, const float* z, int64_t N, int64_t C) {
+void kl_div_backward_reference(float* dz, const float* dout, const float* z, const float* p, int64_t N, int64_t C) {
   soft_cross_entropy_backward_reference(dz, dout, z, p, N, C);
 }
 

@@ -35,7 +35,8 @@ void cross_entropy_backward(float* dz, float dloss, const float* z, const float*
                             const float* weights, double total_weight, int64_t N, int64_t C,
                             int32_t ignore_index = kIgnoreIndex);
 
-// Per-row losses, out [N]; the ops average them.
+// Per-row losses, out [N]; the ops average them. The targeted ones share one signature:
+// forward (out, stats, z, target, N, C), backward (dz, dout, z, stats, target, N, C).
 // Soft-target cross-entropy: out_i = -sum_c q[i, c] log softmax(z_i)_c (q [N, C] detached).
 void soft_cross_entropy_forward(float* out, float* stats, const float* z, const float* q, int64_t N, int64_t C);
 // dz += dout_i * (softmax(z_i) * sum_c q_ic - q_i).
@@ -48,7 +49,7 @@ void entropy_backward(float* dz, const float* dout, const float* z, const float*
                       int64_t C);
 // KL(p || softmax(z)) per row, p [N, C] probabilities (detached): out_i = sum_c p_ic (log p_ic -
 // log softmax(z_i)_c), a term with p_ic == 0 counting 0 (a negative or NaN p gives NaN).
-void kl_div_forward(float* out, float* stats, const float* p, const float* z, int64_t N, int64_t C);
+void kl_div_forward(float* out, float* stats, const float* z, const float* p, int64_t N, int64_t C);
 // dz += dout_i * (softmax(z_i) * sum_c p_ic - p_i).
 void kl_div_backward(float* dz, const float* dout, const float* z, const float* stats, const float* p, int64_t N,
                      int64_t C);
@@ -67,7 +68,7 @@ void soft_cross_entropy_backward_reference(float* dz, const float* dout, const f
                                            int64_t C);
 void entropy_forward_reference(float* out, const float* z, int64_t N, int64_t C);
 void entropy_backward_reference(float* dz, const float* dout, const float* z, int64_t N, int64_t C);
-void kl_div_forward_reference(float* out, const float* p, const float* z, int64_t N, int64_t C);
-void kl_div_backward_reference(float* dz, const float* dout, const float* p, const float* z, int64_t N, int64_t C);
+void kl_div_forward_reference(float* out, const float* z, const float* p, int64_t N, int64_t C);
+void kl_div_backward_reference(float* dz, const float* dout, const float* z, const float* p, int64_t N, int64_t C);
 
 }  // namespace comac::kernels

@@ -22,15 +22,17 @@ Var mean_rows(const Var& rows) {
   return mean(rows);
 }
 
-// Per-row loss op: fwd(out, stats, z, target) and bwd(dz, dout, z, stats, target, out).
-template <class Fwd, class Bwd>
-Var row_loss(const char* op, const Var& z, const Tensor& target, Fwd fwd, Bwd bwd) {
+// A per-row loss against a detached target [N, C] (the kernels' shared signature).
+using RowForward = void (*)(float*, float*, const float*, const float*, int64_t, int64_t);
+using RowBackward = void (*)(float*, const float*, const float*, const float*, const float*, int64_t, int64_t);
+Var targeted_row_loss(const char* op, const Var& z, const Tensor& target, RowForward fwd, RowBackward bwd) {
+  check_logits(z, op);
+  check_target(target, z, op);
   const int64_t N = z.size(0), C = z.size(1);
   Tensor out = Tensor::empty({N}), stats = Tensor::empty({N, 2});
-  fwd(out.data(), stats.data(), z.value().data(), target.defined() ? target.data() : nullptr, N, C);
+  fwd(out.data(), stats.data(), z.value().data(), target.data(), N, C);
   return make_result(op, std::move(out), needs_grad({&z}), [z, target, stats, N, C, bwd](Node* o) {
-    bwd(z.grad_buffer().data(), o->grad.data(), z.value().data(), stats.data(),
-        target.defined() ? target.data() : nullptr, o->value.data(), N, C);
+    bwd(z.grad_buffer().data(), o->grad.data(), z.value().data(), stats.data(), target.data(), N, C);
   });
 }
 }  // namespace
@@ -77,40 +79,24 @@ Var cross_entropy(const Var& z, const IntTensor& labels, const Tensor& weights, 
 }
 
 Var soft_cross_entropy_rows(const Var& z, const Tensor& q) {
-  check_logits(z, "soft_cross_entropy");
-  check_target(q, z, "soft_cross_entropy");
-  return row_loss(
-      "soft_cross_entropy", z, q,
-      [](float* out, float* st, const float* zz, const float* t, int64_t N, int64_t C) {
-        k::soft_cross_entropy_forward(out, st, zz, t, N, C);
-      },
-      [](float* dz, const float* g, const float* zz, const float* st, const float* t, const float*, int64_t N,
-         int64_t C) { k::soft_cross_entropy_backward(dz, g, zz, st, t, N, C); });
+  return targeted_row_loss("soft_cross_entropy", z, q, k::soft_cross_entropy_forward, k::soft_cross_entropy_backward);
 }
 Var soft_cross_entropy(const Var& z, const Tensor& q) { return mean_rows(soft_cross_entropy_rows(z, q)); }
 
 Var entropy(const Var& z) {
   check_logits(z, "entropy");
-  return row_loss(
-      "entropy", z, Tensor(),
-      [](float* out, float* st, const float* zz, const float*, int64_t N, int64_t C) {
-        k::entropy_forward(out, st, zz, N, C);
-      },
-      [](float* dz, const float* g, const float* zz, const float* st, const float*, const float* h, int64_t N,
-         int64_t C) { k::entropy_backward(dz, g, zz, st, h, N, C); });
+  const int64_t N = z.size(0), C = z.size(1);
+  Tensor h = Tensor::empty({N}), stats = Tensor::empty({N, 2});
+  k::entropy_forward(h.data(), stats.data(), z.value().data(), N, C);
+  return make_result("entropy", std::move(h), needs_grad({&z}), [z, stats, N, C](Node* o) {
+    k::entropy_backward(z.grad_buffer().data(), o->grad.data(), z.value().data(), stats.data(), o->value.data(), N,
+                        C);
+  });
 }
 Var entropy_mean(const Var& z) { return mean_rows(entropy(z)); }
 
 Var kl_div_rows(const Tensor& p, const Var& z) {
-  check_logits(z, "kl_div");
-  check_target(p, z, "kl_div");
-  return row_loss(
-      "kl_div", z, p,
-      [](float* out, float* st, const float* zz, const float* t, int64_t N, int64_t C) {
-        k::kl_div_forward(out, st, t, zz, N, C);
-      },
-      [](float* dz, const float* g, const float* zz, const float* st, const float* t, const float*, int64_t N,
-         int64_t C) { k::kl_div_backward(dz, g, zz, st, t, N, C); });
+  return targeted_row_loss("kl_div", z, p, k::kl_div_forward, k::kl_div_backward);
 }
 Var kl_div(const Tensor& p, const Var& z) { return mean_rows(kl_div_rows(p, z)); }
 

@@ -9,6 +9,7 @@
 #include "autograd/ops/resize.h"
 #include "autograd/tape.h"
 #include "kernels/resize.h"
+#include "tests/support/error_text.h"
 #include "tests/support/test_support.h"
 
 using namespace comac;
@@ -24,14 +25,6 @@ Tensor spaced_values(const Shape& s, Rng& rng) {
   for (int64_t i = t.numel() - 1; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);
   for (int64_t i = 0; i < t.numel(); ++i) t[i] = 0.05f * static_cast<float>(order[i]) - 2.0f;
   return t;
-}
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 }  // namespace
 
@@ -49,7 +42,7 @@ TEST(MaxPoolModule, ShapesAndErrors) {
   MaxPool2d pool;
   Var y = pool.forward(Var(Tensor::zeros({1, 4, 302, 480})));
   EXPECT_EQ(y.shape(), (Shape{1, 4, 151, 240}));  // ResNet stem pool halves 302 x 480
-  std::string m = error_of([&] { pool.forward(Var(Tensor::zeros({3, 4, 5}))); });
+  std::string m = test::error_text([&] { pool.forward(Var(Tensor::zeros({3, 4, 5}))); });
   EXPECT_NE(m.find("[3, 4, 5]"), std::string::npos) << m;
   EXPECT_EQ(pool.num_parameters(), 0);
 }
@@ -72,9 +65,9 @@ TEST(Gradcheck, ResizeNearestAndBilinear) {
 TEST(ResizeOps, UpsampleShapesAndErrorsNameTheShape) {
   Var x(Tensor::zeros({1, 3, 4, 5}));
   EXPECT_EQ(upsample_nearest(x, 2).shape(), (Shape{1, 3, 8, 10}));
-  std::string m = error_of([&] { resize_bilinear(Var(Tensor::zeros({3, 4, 5})), 8, 10); });
+  std::string m = test::error_text([&] { resize_bilinear(Var(Tensor::zeros({3, 4, 5})), 8, 10); });
   EXPECT_NE(m.find("[3, 4, 5]"), std::string::npos) << m;
-  m = error_of([&] { resize_nearest(x, 0, 10); });
+  m = test::error_text([&] { resize_nearest(x, 0, 10); });
   EXPECT_NE(m.find("0x10"), std::string::npos) << m;
   EXPECT_THROW(upsample_nearest(x, 0), Error);
 }
@@ -93,6 +86,6 @@ TEST(ResizeOps, ImageViewsAtCoMACFactors) {
     for (int64_t i = 0; i < v.numel(); ++i) ASSERT_TRUE(v[i] >= 0.0f && v[i] <= 1.0f);  // convex combinations
   }
   EXPECT_EQ(resize_image_bilinear(img.reshape({1, 3, 30, 48}), 0.5).shape(), (Shape{1, 3, 15, 24}));
-  std::string m = error_of([&] { resize_image_bilinear(Tensor::zeros({30, 48}), 0.5); });
+  std::string m = test::error_text([&] { resize_image_bilinear(Tensor::zeros({30, 48}), 0.5); });
   EXPECT_NE(m.find("[30, 48]"), std::string::npos) << m;
 }

@@ -6,6 +6,7 @@
 #include "autograd/ops/basic.h"
 #include "autograd/ops/softmax.h"
 #include "autograd/tape.h"
+#include "tests/support/error_text.h"
 #include "tests/support/test_support.h"
 
 using namespace comac;
@@ -21,14 +22,6 @@ Tensor probs(int64_t N, int64_t C, Rng& rng) {
   }
   p[1] = 0.0f;  // one exact zero: the 0 log 0 term
   return p;
-}
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 }  // namespace
 
@@ -127,15 +120,15 @@ TEST(SoftmaxOps, EmptyBatchIsZeroLoss) {
 
 TEST(SoftmaxOps, ShapeErrorsNameTheShapes) {
   Var z(Tensor::zeros({3, 4}));
-  std::string m = error_of([&] { cross_entropy(z, IntTensor::zeros({4})); });
+  std::string m = test::error_text([&] { cross_entropy(z, IntTensor::zeros({4})); });
   EXPECT_NE(m.find("[4]"), std::string::npos) << m;
   EXPECT_NE(m.find("[3, 4]"), std::string::npos) << m;
-  m = error_of([&] { cross_entropy(z, IntTensor::zeros({3}), Tensor::full({5}, 1.0f)); });
+  m = test::error_text([&] { cross_entropy(z, IntTensor::zeros({3}), Tensor::full({5}, 1.0f)); });
   EXPECT_NE(m.find("[5]"), std::string::npos) << m;
-  m = error_of([&] { kl_div(Tensor::zeros({3, 5}), z); });
+  m = test::error_text([&] { kl_div(Tensor::zeros({3, 5}), z); });
   EXPECT_NE(m.find("[3, 5]"), std::string::npos) << m;
-  m = error_of([&] { softmax(Var(Tensor::zeros({2, 3, 4}))); });
+  m = test::error_text([&] { softmax(Var(Tensor::zeros({2, 3, 4}))); });
   EXPECT_NE(m.find("[2, 3, 4]"), std::string::npos) << m;
-  m = error_of([&] { cross_entropy(z, IntTensor::full({3}, 4)); });
+  m = test::error_text([&] { cross_entropy(z, IntTensor::full({3}, 4)); });
   EXPECT_NE(m.find("label[0] = 4"), std::string::npos) << m;
 }

@@ -91,12 +91,12 @@ TEST(Softmax, FastMatchesReferenceIncludingHugeLogits) {
         entropy_backward(dz.data(), gr.data(), z.data(), stats.data(), out.data(), N, C);
         entropy_backward_reference(dzr.data(), gr.data(), z.data(), N, C);
         ASSERT_LE(test::max_scaled_error(dz, dzr, at, rt), 1.0) << where;
-        kl_div_forward(out.data(), stats.data(), q.data(), z.data(), N, C);
-        kl_div_forward_reference(outr.data(), q.data(), z.data(), N, C);
+        kl_div_forward(out.data(), stats.data(), z.data(), q.data(), N, C);
+        kl_div_forward_reference(outr.data(), z.data(), q.data(), N, C);
         ASSERT_LE(test::max_scaled_error(out, outr, 1e-5, rt), 1.0) << where;
         dz.zero(), dzr.zero();
         kl_div_backward(dz.data(), gr.data(), z.data(), stats.data(), q.data(), N, C);
-        kl_div_backward_reference(dzr.data(), gr.data(), q.data(), z.data(), N, C);
+        kl_div_backward_reference(dzr.data(), gr.data(), z.data(), q.data(), N, C);
         ASSERT_LE(test::max_scaled_error(dz, dzr, at, rt), 1.0) << where;
       }
 }
@@ -177,14 +177,14 @@ TEST(Softmax, NaNLogitsPropagate) {
   entropy_forward(out.data(), stats.data(), z.data(), N, C);
   EXPECT_TRUE(std::isnan(out[1]));
   Tensor q = Tensor::full({N, C}, 0.25f);
-  kl_div_forward(out.data(), stats.data(), q.data(), z.data(), N, C);
+  kl_div_forward(out.data(), stats.data(), z.data(), q.data(), N, C);
   EXPECT_TRUE(std::isnan(out[1]));
   soft_cross_entropy_forward(out.data(), stats.data(), z.data(), q.data(), N, C);
   EXPECT_TRUE(std::isnan(out[1]));
   // A NaN in the target probabilities is not hidden by the 0 log 0 rule either.
   Tensor z0 = Tensor::zeros({N, C});
   q[0] = NAN;
-  kl_div_forward(out.data(), stats.data(), q.data(), z0.data(), N, C);
+  kl_div_forward(out.data(), stats.data(), z0.data(), q.data(), N, C);
   EXPECT_TRUE(std::isnan(out[0]));
   EXPECT_FALSE(any_nan(out.slice(1, N)));
 }
@@ -194,7 +194,7 @@ TEST(Softmax, HandComputedEntropyAndKl) {
   entropy_forward(&h, stats, z, 1, 4);
   EXPECT_NEAR(h, std::log(4.0), 1e-6);
   float z3[3] = {0, 0, 0}, p[3] = {0.5f, 0.5f, 0.0f}, kl;
-  kl_div_forward(&kl, stats, p, z3, 1, 3);  // 2 * 0.5 * ln(0.5 / (1/3)); the 0 term counts 0
+  kl_div_forward(&kl, stats, z3, p, 1, 3);  // 2 * 0.5 * ln(0.5 / (1/3)); the 0 term counts 0
   EXPECT_NEAR(kl, std::log(1.5), 1e-6);
   // A one-hot target makes soft CE the hard CE.
   float zz[3] = {0.3f, -1.0f, 2.0f}, onehot[3] = {0, 0, 1}, sce, ce;
