@@ -133,7 +133,7 @@ inline void interp_columns(float* t, const float* xr, const Tap* col, int64_t ou
 }  // namespace
 
 // Columns first, then rows: y = l0_r * (l0_c a + l1_c b) + l1_r * (l0_c c + l1_c d), PyTorch's
-// expression (so the result equals the per-element reference bit for bit). A column-
+// expression, the one the per-element reference evaluates. A column-
 // interpolated input row serves every output row that reads it: a task covers kRowBlock
 // output rows of one plane and keeps the last two such rows; the row combination is a
 // contiguous loop that vectorises.

@@ -67,8 +67,9 @@ TEST(ResizeBilinear, FastMatchesReferenceOverSizes) {
           Tensor x = test::random_tensor({3, ih, iw}, rng), y = Tensor::empty({3, oh, ow}), yr = y.clone();
           resize_bilinear_forward(y.data(), x.data(), d);
           resize_bilinear_forward_reference(yr.data(), x.data(), d);
-          // Same expression as the reference (PyTorch's), so the same bits.
-          ASSERT_TRUE(test::bitwise_equal(y, yr)) << ih << "x" << iw << " -> " << oh << "x" << ow;
+          // Same expression as the reference (PyTorch's): equal up to where the compiler fuses a
+          // multiply-add (-march=native contracts a * b + c * d into an FMA).
+          ASSERT_LE(test::max_scaled_error(y, yr, 1e-6, 1e-6), 1.0) << ih << "x" << iw << " -> " << oh << "x" << ow;
           Tensor dy = test::random_tensor(y.shape(), rng), dx = test::random_tensor(x.shape(), rng), dxr = dx.clone();
           resize_bilinear_backward(dx.data(), dy.data(), d);
           resize_bilinear_backward_reference(dxr.data(), dy.data(), d);
