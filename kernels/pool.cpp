@@ -12,11 +12,9 @@ namespace comac::kernels {
 namespace {
 // Below this many elements of work a parallel region costs more than it saves.
 constexpr int64_t kParallelMin = 32768;
-}  // namespace
 
-namespace {
-// The window update shared by the fast and the reference kernels: a strictly larger value
-// replaces the best (first max wins ties); the first NaN replaces a non-NaN best and stays.
+// The reference's window update: a strictly larger value replaces the best (first max wins
+// ties); the first NaN replaces a non-NaN best and stays.
 inline void take(float v, int32_t i, float& best, int32_t& arg) {
   if (v > best || (v != v && best == best)) {
     best = v;
@@ -130,7 +128,7 @@ void check_pool_dims(const PoolDims& d) {
 }
 
 // Parallel over (plane, output row): no two iterations write the same output, so the result
-// does not depend on the thread count. Each iteration takes two rows of scratch from its own
+// does not depend on the thread count. Each iteration takes its row scratch from its own
 // thread's arena.
 void max_pool2d_forward(float* y, int32_t* argmax, const float* x, const PoolDims& d) {
   check_pool_dims(d);
