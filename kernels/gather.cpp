@@ -14,7 +14,7 @@ constexpr int64_t kParallelMin = 32768;
 
 namespace {
 constexpr int64_t kPointBlock = 256;  // points per forward task
-constexpr int64_t kTile = 32;         // transpose tile side
+constexpr int64_t kTileC = 64, kTileP = 64;  // transpose tile: channels x pixels (16 KiB, in L1)
 constexpr int64_t kChannelBlock = 16;  // channels per backward task (64 bytes of a dy row)
 }  // namespace
 
@@ -58,13 +58,13 @@ void gather_pixels_backward(float* dx, const float* dy, const int32_t* pix, int6
   }
 }
 
-// Tiles of kTile x kTile (channels x pixels), each written by one task.
+// Tiles of kTileC x kTileP (channels x pixels), each written by one task.
 void nchw_to_rows_forward(float* y, const float* x, int64_t N, int64_t C, int64_t HW) {
-  const int64_t tc = (C + kTile - 1) / kTile, tp = (HW + kTile - 1) / kTile, tiles = N * tc * tp;
+  const int64_t tc = (C + kTileC - 1) / kTileC, tp = (HW + kTileP - 1) / kTileP, tiles = N * tc * tp;
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C * HW > kParallelMin)
   for (int64_t t = 0; t < tiles; ++t) {
-    const int64_t n = t / (tc * tp), c0 = (t / tp % tc) * kTile, p0 = t % tp * kTile;
-    const int64_t c1 = std::min(C, c0 + kTile), p1 = std::min(HW, p0 + kTile);
+    const int64_t n = t / (tc * tp), c0 = (t / tp % tc) * kTileC, p0 = t % tp * kTileP;
+    const int64_t c1 = std::min(C, c0 + kTileC), p1 = std::min(HW, p0 + kTileP);
     const float* xs = x + n * C * HW;
     float* ys = y + n * HW * C;
     for (int64_t p = p0; p < p1; ++p)
@@ -73,11 +73,11 @@ void nchw_to_rows_forward(float* y, const float* x, int64_t N, int64_t C, int64_
 }
 
 void nchw_to_rows_backward(float* dx, const float* dy, int64_t N, int64_t C, int64_t HW) {
-  const int64_t tc = (C + kTile - 1) / kTile, tp = (HW + kTile - 1) / kTile, tiles = N * tc * tp;
+  const int64_t tc = (C + kTileC - 1) / kTileC, tp = (HW + kTileP - 1) / kTileP, tiles = N * tc * tp;
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C * HW > kParallelMin)
   for (int64_t t = 0; t < tiles; ++t) {
-    const int64_t n = t / (tc * tp), c0 = (t / tp % tc) * kTile, p0 = t % tp * kTile;
-    const int64_t c1 = std::min(C, c0 + kTile), p1 = std::min(HW, p0 + kTile);
+    const int64_t n = t / (tc * tp), c0 = (t / tp % tc) * kTileC, p0 = t % tp * kTileP;
+    const int64_t c1 = std::min(C, c0 + kTileC), p1 = std::min(HW, p0 + kTileP);
     float* gx = dx + n * C * HW;
     const float* gy = dy + n * HW * C;
     for (int64_t c = c0; c < c1; ++c)

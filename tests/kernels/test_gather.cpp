@@ -91,11 +91,11 @@ TEST(GatherPixels, BitIdenticalAtOneAndTwoThreads) {
   EXPECT_TRUE(test::bitwise_equal(a.second, b.second));
 }
 
-TEST(NchwToRows, FastMatchesReferenceAroundTiles) {
+TEST(NchwToRows, FastMatchesReferenceAroundTiles)  // 64 x 64 tiles {
   Rng rng(2);
   for (int64_t N : {1, 2})
-    for (int64_t C : {1, 11, 31, 32, 33, 64})
-      for (int64_t HW : {1, 7, 32, 33, 1000}) {
+    for (int64_t C : {1, 11, 63, 64, 65})
+      for (int64_t HW : {1, 7, 63, 64, 65, 1000}) {
         Tensor x = test::random_tensor({N, C, HW}, rng), y = Tensor::full({N * HW, C}, NAN), yr = y.clone();
         nchw_to_rows_forward(y.data(), x.data(), N, C, HW);
         nchw_to_rows_forward_reference(yr.data(), x.data(), N, C, HW);
