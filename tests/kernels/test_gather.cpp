@@ -91,7 +91,8 @@ TEST(GatherPixels, BitIdenticalAtOneAndTwoThreads) {
   EXPECT_TRUE(test::bitwise_equal(a.second, b.second));
 }
 
-TEST(NchwToRows, FastMatchesReferenceAroundTiles)  // 64 x 64 tiles {
+// Sizes around the 64 x 64 tiles.
+TEST(NchwToRows, FastMatchesReferenceAroundTiles) {
   Rng rng(2);
   for (int64_t N : {1, 2})
     for (int64_t C : {1, 11, 63, 64, 65})
