@@ -1,0 +1,61 @@
+#include "autograd/ops/conv.h"
+
+#include "autograd/tape.h"
+#include "kernels/conv2d.h"
+#include "kernels/conv_common.h"
+#include "kernels/conv_transpose2d.h"
+
+namespace comac::ag {
+
+namespace k = comac::kernels;
+
+namespace {
+const float* data_or_null(const Var& v) { return v.defined() ? v.value().data() : nullptr; }
+}  // namespace
+
+Var conv2d(const Var& x, const Var& w, const Var& b, int64_t stride, int64_t pad) {
+  COMAC_CHECK(x.defined() && w.defined(), "conv2d: undefined input or weight");
+  COMAC_CHECK(x.dim() == 4 && w.dim() == 4, "conv2d: input ", x.shape().str(), " and weight ", w.shape().str(),
+              " must be [N, Ci, H, W] and [Co, Ci, Kh, Kw]");
+  COMAC_CHECK(x.size(1) == w.size(1), "conv2d: input ", x.shape().str(), " has ", x.size(1),
+              " channels, weight ", w.shape().str(), " expects ", w.size(1));
+  if (b.defined()) check_shape(b.value(), {w.size(0)}, "conv2d bias");
+  const k::Conv2dShape s{.N = x.size(0), .Ci = x.size(1), .H = x.size(2), .W = x.size(3), .Co = w.size(0),
+                         .Kh = w.size(2), .Kw = w.size(3), .stride_h = stride, .stride_w = stride,
+                         .pad_h = pad, .pad_w = pad};
+  k::conv2d_check(s);
+  Tensor y = Tensor::empty({s.N, s.Co, s.Ho(), s.Wo()});
+  k::conv2d_forward(y.data(), x.value().data(), w.value().data(), data_or_null(b), s);
+  return make_result("conv2d", std::move(y), needs_grad({&x, &w, &b}), [x, w, b, s](Node* out) {
+    if (x.requires_grad()) k::conv2d_backward_input(x.grad_buffer().data(), out->grad.data(), w.value().data(), s);
+    float* db = b.requires_grad() ? b.grad_buffer().data() : nullptr;
+    if (w.requires_grad())
+      k::conv2d_backward_weight(w.grad_buffer().data(), db, out->grad.data(), x.value().data(), s);
+    else if (db)  // frozen weight, trainable bias
+      k::add_channel_sums(db, out->grad.data(), s.N, s.Co, s.Ho() * s.Wo());
+  });
+}
+
+Var conv_transpose2d(const Var& x, const Var& w, const Var& b) {
+  COMAC_CHECK(x.defined() && w.defined(), "conv_transpose2d: undefined input or weight");
+  COMAC_CHECK(x.dim() == 4 && w.dim() == 4 && w.size(2) == 2 && w.size(3) == 2, "conv_transpose2d: input ",
+              x.shape().str(), " and weight ", w.shape().str(), " must be [N, Ci, H, W] and [Ci, Co, 2, 2]");
+  COMAC_CHECK(x.size(1) == w.size(0), "conv_transpose2d: input ", x.shape().str(), " has ", x.size(1),
+              " channels, weight ", w.shape().str(), " expects ", w.size(0));
+  if (b.defined()) check_shape(b.value(), {w.size(1)}, "conv_transpose2d bias");
+  const k::ConvTranspose2dShape s{.N = x.size(0), .Ci = x.size(1), .H = x.size(2), .W = x.size(3), .Co = w.size(1)};
+  k::conv_transpose2d_check(s);
+  Tensor y = Tensor::empty({s.N, s.Co, s.Ho(), s.Wo()});
+  k::conv_transpose2d_forward(y.data(), x.value().data(), w.value().data(), data_or_null(b), s);
+  return make_result("conv_transpose2d", std::move(y), needs_grad({&x, &w, &b}), [x, w, b, s](Node* out) {
+    if (x.requires_grad())
+      k::conv_transpose2d_backward_input(x.grad_buffer().data(), out->grad.data(), w.value().data(), s);
+    float* db = b.requires_grad() ? b.grad_buffer().data() : nullptr;
+    if (w.requires_grad())
+      k::conv_transpose2d_backward_weight(w.grad_buffer().data(), db, out->grad.data(), x.value().data(), s);
+    else if (db)
+      k::add_channel_sums(db, out->grad.data(), s.N, s.Co, s.Ho() * s.Wo());
+  });
+}
+
+}  // namespace comac::ag
