@@ -197,3 +197,28 @@ TEST(Conv2d, BadShapesAreErrorsNamingTheShape) {
   EXPECT_NE(message(make(1, 1, 4, 4, 1, 3, 0, 1)).find("stride must be positive"), std::string::npos);
   EXPECT_NE(message(make(1, 1, 4, 4, 1, 3, 1, -1)).find("padding must be non-negative"), std::string::npos);
 }
+
+// The property the race-free input gradient rests on: in conv2d_tiling(s, true), bands two
+// apart read disjoint input rows (so all even bands, then all odd ones, can scatter at once).
+TEST(Conv2d, InputGradientBandsTwoApartAreDisjoint) {
+  int checked = 0;
+  for (int64_t k = 1; k <= 7; ++k)
+    for (int64_t stride = 1; stride <= 3; ++stride)
+      for (int64_t pad = 0; pad <= 3; ++pad)
+        for (int64_t H : {1, 7, 30, 151, 302})
+          for (int64_t W : {1, 16, 240})
+            for (int64_t Ci : {3, 64, 512}) {
+              const Conv2dShape s = make(1, Ci, H, W, 64, k, stride, pad);
+              if (!valid(s)) continue;
+              const Conv2dTiling t = conv2d_tiling(s, true);
+              ASSERT_EQ(t.bands, (s.Ho() + t.rows - 1) / t.rows) << s.str();
+              for (int64_t b = 0; b + 2 < t.bands; ++b) {
+                const int64_t last_out = std::min(s.Ho(), (b + 1) * t.rows) - 1;
+                const int64_t last_in = last_out * stride - pad + k - 1;
+                const int64_t first_in_b2 = (b + 2) * t.rows * stride - pad;
+                ASSERT_LT(last_in, first_in_b2) << s.str() << " band " << b << " rows " << t.rows;
+              }
+              ++checked;
+            }
+  EXPECT_GT(checked, 1000);
+}
