@@ -36,17 +36,16 @@ Band band_of(const Conv2dShape& s, const Conv2dTiling& t, int64_t n, int64_t b) 
   return {n, oh0, std::min(s.Ho(), oh0 + t.rows)};
 }
 
-// The band's column matrix for channels [ci0, ci0 + nci): x itself for pointwise convs (ld = H*W),
+// The band's column matrix: x itself for pointwise convs (ld = H*W),
 // else im2col into `scratch` (ld = band pixels).
-const float* band_columns(float* scratch, int64_t& ld, const float* x, const Conv2dShape& s, const Band& bd,
-                          int64_t ci0, int64_t nci) {
+const float* band_columns(float* scratch, int64_t& ld, const float* x, const Conv2dShape& s, const Band& bd) {
   const int64_t HW = s.H * s.W;
   const float* x_n = x + bd.n * s.Ci * HW;
   if (is_pointwise(s)) {
     ld = HW;
-    return x_n + ci0 * HW + bd.oh0 * s.W;
+    return x_n + bd.oh0 * s.W;
   }
-  im2col_band(scratch, x_n, s, bd.oh0, bd.oh1, ci0, nci);
+  im2col_band(scratch, x_n, s, bd.oh0, bd.oh1, 0, s.Ci);
   ld = bd.pixels(s.Wo());
   return scratch;
 }
@@ -101,7 +100,7 @@ void conv2d_forward(float* y, const float* x, const float* w, const float* b, co
     Arena::Scope scope(arena);
     float* scratch = is_pointwise(s) ? nullptr : arena.alloc<float>(static_cast<size_t>(ckk * P));
     int64_t ld = 0;
-    const float* col = band_columns(scratch, ld, x, s, bd, 0, s.Ci);
+    const float* col = band_columns(scratch, ld, x, s, bd);
     float* yb = y + (bd.n * s.Co + co0) * HoWo + bd.oh0 * s.Wo();
     gemm(yb, w + co0 * ckk, col, {.M = nco, .N = P, .K = ckk, .ldb = ld, .ldc = HoWo});
     if (b)
@@ -174,7 +173,7 @@ void conv2d_backward_weight(float* dw, float* db, const float* dy, const float* 
       Arena::Scope scope(ta);
       float* scratch = is_pointwise(s) ? nullptr : ta.alloc<float>(static_cast<size_t>(ckk * P));
       int64_t ld = 0;
-      const float* col = band_columns(scratch, ld, x, s, bd, 0, s.Ci);
+      const float* col = band_columns(scratch, ld, x, s, bd);
       const float* dyb = dy + (bd.n * s.Co + co0) * HoWo + bd.oh0 * s.Wo();
       gemm(dst, dyb, col, {.M = nco, .N = ckk, .K = P, .trans_b = true, .beta = beta, .lda = HoWo, .ldb = ld});
       beta = 1.0f;
