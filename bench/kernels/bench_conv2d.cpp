@@ -1,14 +1,17 @@
 // conv2d and conv_transpose2d (2x2 stride 2) at every distinct layer shape of xMUDA's
 // UNetResNet34 on a 480x302 image, batch 1, at 1 and 2 threads. Counters: FLOP/s (2 per
 // multiply-add; forward+backward counts the forward, the input gradient and the weight
-// gradient) and the thread count. Buffers are allocated and touched once before the timed
-// loop, so the loop shows the steady state (no first touch of fresh pages).
+// gradient), the thread count, and page_faults per iteration. Buffers are allocated and
+// touched once before the timed loop, and kernel scratch comes from the per-thread arenas,
+// which keep their pages: the loop shows the steady state (page_faults ~ 0 after the first
+// iteration grew the arenas).
 //
 // Shapes (METHODS.md section 3): the encoder as given for the 302x480 crop (conv1 at full
 // resolution, layer1..4 at 151x240, 76x120, 38x60, 19x30 after the 3x3/2 max-pool); the
 // decoder's last two levels run at the padded sizes 152x240 and 304x480 (xMUDA pads the image
 // to a multiple of 16, which is what lets each transposed conv meet its skip connection).
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include <string>
 #include <vector>
@@ -70,9 +73,19 @@ Conv2dShape shape_of(const ConvLayer& l) {
           .stride_w = l.stride, .pad_h = l.k / 2, .pad_w = l.k / 2};
 }
 
-void set_counters(benchmark::State& state, double flops, int threads) {
+// Minor page faults of the process so far (first touches of fresh pages).
+double minor_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_minflt);
+}
+
+// faults0: minor_faults() just before the timed loop; "page_faults" per iteration shows the
+// steady state touches no fresh memory.
+void set_counters(benchmark::State& state, double flops, int threads, double faults0) {
   state.counters["FLOP/s"] = benchmark::Counter(flops, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["threads"] = threads;
+  state.counters["page_faults"] = benchmark::Counter(minor_faults() - faults0, benchmark::Counter::kAvgIterations);
 }
 
 void run_conv(benchmark::State& state, const ConvLayer& l, int threads, bool backward) {
@@ -85,6 +98,7 @@ void run_conv(benchmark::State& state, const ConvLayer& l, int threads, bool bac
   Tensor db = Tensor::zeros({s.Co});
   const float* bias = l.bias ? b.data() : nullptr;
   float* dbias = l.bias ? db.data() : nullptr;
+  const double faults0 = minor_faults();
   for (auto _ : state) {
     conv2d_forward(y.data(), x.data(), w.data(), bias, s);
     if (backward) {
@@ -94,7 +108,7 @@ void run_conv(benchmark::State& state, const ConvLayer& l, int threads, bool bac
     benchmark::DoNotOptimize(y.data());
     benchmark::DoNotOptimize(dw.data());
   }
-  set_counters(state, s.flops() * (backward ? 3.0 : 1.0), threads);
+  set_counters(state, s.flops() * (backward ? 3.0 : 1.0), threads, faults0);
 }
 
 void run_convt(benchmark::State& state, const ConvTLayer& l, int threads, bool backward) {
@@ -104,6 +118,7 @@ void run_convt(benchmark::State& state, const ConvTLayer& l, int threads, bool b
   Tensor x = filled({s.N, s.Ci, s.H, s.W}, rng), w = filled({s.Ci, s.Co, 2, 2}, rng), b = filled({s.Co}, rng);
   Tensor y = Tensor::zeros({s.N, s.Co, s.Ho(), s.Wo()}), dy = filled(y.shape(), rng);
   Tensor dx = Tensor::zeros(x.shape()), dw = Tensor::zeros(w.shape()), db = Tensor::zeros({s.Co});
+  const double faults0 = minor_faults();
   for (auto _ : state) {
     conv_transpose2d_forward(y.data(), x.data(), w.data(), b.data(), s);
     if (backward) {
@@ -113,7 +128,7 @@ void run_convt(benchmark::State& state, const ConvTLayer& l, int threads, bool b
     benchmark::DoNotOptimize(y.data());
     benchmark::DoNotOptimize(dw.data());
   }
-  set_counters(state, s.flops() * (backward ? 3.0 : 1.0), threads);
+  set_counters(state, s.flops() * (backward ? 3.0 : 1.0), threads, faults0);
 }
 
 std::string conv_name(const ConvLayer& l) {
