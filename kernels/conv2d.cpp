@@ -84,8 +84,8 @@ Conv2dTiling conv2d_tiling(const Conv2dShape& s, bool input_grad) {
   return t;
 }
 
-// Forward: per (image, band, block of output channels), y_band[co, P] = w[co, Ci*Kh*Kw] * col[Ci*Kh*Kw, P],
-// written straight into y (ldc = Ho*Wo), then the bias added while the band is in cache.
+// Forward: per (image, band, block of output channels), y_band[co, P] = b[co] + w[co, Ci*Kh*Kw] * col[Ci*Kh*Kw, P],
+// written straight into y (ldc = Ho*Wo).
 void conv2d_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s) {
   conv2d_check(s);
   const Conv2dTiling t = conv2d_tiling(s);
@@ -102,13 +102,11 @@ void conv2d_forward(float* y, const float* x, const float* w, const float* b, co
     int64_t ld = 0;
     const float* col = band_columns(scratch, ld, x, s, bd);
     float* yb = y + (bd.n * s.Co + co0) * HoWo + bd.oh0 * s.Wo();
-    gemm(yb, w + co0 * ckk, col, {.M = nco, .N = P, .K = ckk, .ldb = ld, .ldc = HoWo});
+    // With a bias, the band starts as the bias and the GEMM accumulates onto it (Eigen would
+    // otherwise zero the band first: one pass over it either way).
     if (b)
-      for (int64_t co = 0; co < nco; ++co) {
-        float* row = yb + co * HoWo;
-        const float bias = b[co0 + co];
-        for (int64_t p = 0; p < P; ++p) row[p] += bias;
-      }
+      for (int64_t co = 0; co < nco; ++co) std::fill(yb + co * HoWo, yb + co * HoWo + P, b[co0 + co]);
+    gemm(yb, w + co0 * ckk, col, {.M = nco, .N = P, .K = ckk, .beta = b ? 1.0f : 0.0f, .ldb = ld, .ldc = HoWo});
   }
 }
 
