@@ -1,0 +1,74 @@
+#include <gtest/gtest.h>
+
+#include "autograd/ops/basic.h"
+#include "autograd/ops/softmax.h"
+#include "autograd/optim/optimizer.h"
+#include "autograd/tape.h"
+#include "comac/models/net2d.h"
+#include "tests/support/test_support.h"
+
+using namespace comac;
+
+namespace {
+models::Net2DConfig tiny() {
+  models::Net2DConfig c;
+  c.unet.widths = {4, 8, 8, 8};
+  c.unet.blocks = {1, 1, 1, 1};
+  c.unet.dropout = 0.0f;
+  c.classes = 5;
+  c.dual_head = true;
+  return c;
+}
+}  // namespace
+
+TEST(Net2D, ShapesPaddingAndGradientsReachEveryParameter) {
+  Rng rng(1);
+  models::Net2D net(tiny(), rng);
+  Tensor img = test::random_tensor({3, 21, 35}, rng, 0, 1);  // not multiples of 16
+  IntTensor px = IntTensor::empty({7, 2});
+  int rc[7][2] = {{0, 0}, {20, 34}, {10, 17}, {5, 30}, {20, 0}, {0, 34}, {13, 13}};
+  for (int i = 0; i < 7; ++i) {
+    px[2 * i] = rc[i][0];
+    px[2 * i + 1] = rc[i][1];
+  }
+  models::NetOutput o = net.forward(img, px);
+  EXPECT_EQ(o.features.shape(), Shape({7, 4}));
+  EXPECT_EQ(o.logits.shape(), Shape({7, 5}));
+  EXPECT_EQ(o.logits2.shape(), Shape({7, 5}));
+  IntTensor y = IntTensor::empty({7});
+  for (int i = 0; i < 7; ++i) y[i] = i % 5;
+  ag::Var loss = ag::add(ag::cross_entropy(o.logits, y), ag::cross_entropy(o.logits2, y));
+  ag::tape().backward(loss);
+  for (auto& np : net.named_parameters()) {
+    ASSERT_TRUE(np.param->has_grad()) << np.name;
+    double s = 0;
+    for (int64_t i = 0; i < np.param->grad().numel(); ++i) s += std::fabs(np.param->grad()[i]);
+    EXPECT_GT(s, 0.0) << np.name << " got no gradient";
+  }
+  IntTensor bad = IntTensor::zeros({1, 2});
+  bad[0] = 21;
+  EXPECT_THROW(net.forward(img, bad), Error);
+}
+
+TEST(Net2D, ShortTrainingLowersTheLoss) {
+  Rng rng(2);
+  models::Net2D net(tiny(), rng);
+  Tensor img = test::random_tensor({3, 16, 16}, rng, 0, 1);
+  IntTensor px = IntTensor::empty({64, 2}), y = IntTensor::empty({64});
+  for (int i = 0; i < 64; ++i) {
+    px[2 * i] = i / 4;
+    px[2 * i + 1] = (i * 5) % 16;
+    y[i] = img.at(0, 0, 0, 0) > 2 ? 0 : (img[(i / 4) * 16 + (i * 5) % 16] > 0.5f ? 1 : 2);
+  }
+  ag::Adam opt(net.parameters(), {.lr = 1e-2f});
+  double first = 0, last = 0;
+  for (int step = 0; step < 30; ++step) {
+    opt.zero_grad();
+    ag::Var loss = ag::cross_entropy(net.forward(img, px).logits, y);
+    if (step == 0) first = loss.value()[0];
+    last = loss.value()[0];
+    ag::tape().backward(loss);
+    opt.step();
+  }
+  EXPECT_LT(last, 0.5 * first);
+}
