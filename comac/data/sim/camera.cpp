@@ -1,0 +1,152 @@
+#include "comac/data/sim/camera.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "comac/data/sim/hash_noise.h"
+#include "tensor/threads.h"
+
+namespace comac::data::sim {
+
+namespace {
+
+// Display curve: linear radiance (after exposure) -> [0, 1], a soft shoulder then sRGB gamma.
+// Tabulated: three pow() per pixel would cost more than the ray casting.
+struct ToneCurve {
+  static constexpr int kSize = 4096;
+  static constexpr float kMax = 8.0f;  // exposure-scaled radiance covered by the table
+  std::array<float, kSize + 1> table;
+  ToneCurve() {
+    for (int i = 0; i <= kSize; ++i) {
+      float x = kMax * i / kSize;
+      float y = 1.0f - std::exp(-1.1f * x);
+      table[i] = y <= 0.0031308f ? 12.92f * y : 1.055f * std::pow(y, 1.0f / 2.4f) - 0.055f;
+    }
+  }
+  float operator()(float x) const {
+    if (!(x > 0)) return 0;
+    float f = x * (kSize / kMax);
+    if (f >= kSize) return table[kSize];
+    int i = static_cast<int>(f);
+    float t = f - i;
+    return table[i] + (table[i + 1] - table[i]) * t;
+  }
+};
+const ToneCurve& tone() {
+  static const ToneCurve t;
+  return t;
+}
+
+}  // namespace
+
+void render_camera(float* image, int32_t* raw_labels, float* depth, std::vector<float>& scratch,
+                   const Scene& scene, const Lighting& L, const CameraConfig& cam, const EgoPose& pose,
+                   const Condition& cond, uint64_t frame_seed) {
+  const int64_t H = cam.height, W = cam.width, HW = H * W;
+  scratch.resize(static_cast<size_t>(3 * HW));
+  float* disp = scratch.data();  // display values before rain and noise
+  const float cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
+  const Vec3 origin = pose.sensor + rotate_z(cam.offset, cy, sy);
+  const ToneCurve& curve = tone();
+  const float inv_fx = static_cast<float>(1.0 / cam.fx), inv_fy = static_cast<float>(1.0 / cam.fy);
+  const float ccx = static_cast<float>(cam.cx), ccy = static_cast<float>(cam.cy);
+  const float exposure = L.exposure;
+  const float diag2 = static_cast<float>(W * W + H * H) * 0.25f;
+
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 2)
+  for (int64_t r = 0; r < H; ++r) {
+    for (int64_t c = 0; c < W; ++c) {
+      const int64_t i = r * W + c;
+      // Camera ray (x right, y down, z forward; z = 1 so that t is the z-depth), to the LiDAR
+      // frame (x forward, y left, z up), to the world.
+      const float xc = (static_cast<float>(c) + 0.5f - ccx) * inv_fx;
+      const float yc = (static_cast<float>(r) + 0.5f - ccy) * inv_fy;
+      const Vec3 dl(1.0f, -xc, -yc);
+      const Vec3 dw = rotate_z(dl, cy, sy);
+      const float dn = length(dw);
+      const Vec3 view = dw * (1.0f / dn);
+      Hit hit;
+      Vec3 rad;
+      if (scene.intersect(origin, dw, 0.05f, 2000.0f, &hit)) {
+        const Vec3 p = origin + dw * hit.t;
+        rad = shade_hit(scene, L, hit, p, view, hit.t * dn);
+        raw_labels[i] = static_cast<int32_t>(fine_class_raw_id(scene.part(hit.part).fine));
+        depth[i] = hit.t;
+      } else {
+        rad = sky_radiance(L, view);
+        if (L.fog_density > 0) {
+          float T = std::exp(-L.fog_density * 600.0f);
+          rad = rad * T + L.fog_colour * (1 - T);
+        }
+        raw_labels[i] = 0;
+        depth[i] = 0;
+      }
+      const float dx = static_cast<float>(c) - 0.5f * W, dy = static_cast<float>(r) - 0.5f * H;
+      const float vig = 1.0f - 0.22f * (dx * dx + dy * dy) / diag2;
+      const float e = exposure * vig;
+      disp[i] = curve(rad.x * e);
+      disp[HW + i] = curve(rad.y * e);
+      disp[2 * HW + i] = curve(rad.z * e);
+    }
+  }
+
+  const float rain = cond.weather.rain;
+  if (rain > 0) {
+    // Blur: drops on the lens and spray soften the image (3 x 3 box, blended by rain).
+    const float a = 0.75f * rain;
+#pragma omp parallel for num_threads(comac::num_threads())
+    for (int64_t r = 0; r < H; ++r) {
+      for (int ch = 0; ch < 3; ++ch) {
+        const float* src = disp + ch * HW;
+        float* dst = image + ch * HW;
+        for (int64_t c = 0; c < W; ++c) {
+          float s = 0;
+          int n = 0;
+          for (int64_t rr = std::max<int64_t>(0, r - 1); rr <= std::min(H - 1, r + 1); ++rr)
+            for (int64_t cc = std::max<int64_t>(0, c - 1); cc <= std::min(W - 1, c + 1); ++cc, ++n) s += src[rr * W + cc];
+          dst[r * W + c] = src[r * W + c] * (1 - a) + (s / n) * a;
+        }
+      }
+    }
+    // Streaks: short bright slanted lines; fixed count for the frame, each one a hash.
+    const int64_t streaks = static_cast<int64_t>(rain * 700.0f * static_cast<float>(HW) / (480.0f * 302.0f));
+    const float bright = L.car_lights > 0 ? 0.55f : 0.85f;
+    const float slant = 0.18f;
+    for (int64_t s = 0; s < streaks; ++s) {
+      uint64_t h = hash3(frame_seed, s, kSaltStreaks);
+      float x0 = u01(h) * W, y0 = u01(h, 16) * H;
+      int len = static_cast<int>((6.0f + 14.0f * u01(mix64(h))) * H / 302.0f) + 2;
+      float alpha = (0.10f + 0.18f * u01(mix64(h), 8)) * (0.5f + 0.5f * rain);
+      for (int k = 0; k < len; ++k) {
+        int64_t rr = static_cast<int64_t>(y0) + k, cc = static_cast<int64_t>(x0 + slant * k);
+        if (rr < 0 || rr >= H || cc < 0 || cc >= W) break;
+        for (int ch = 0; ch < 3; ++ch) {
+          float& v = image[ch * HW + rr * W + cc];
+          v += (bright - v) * alpha;
+        }
+      }
+    }
+  } else {
+    std::copy(disp, disp + 3 * HW, image);
+  }
+
+  // Sensor noise (signal-dependent, times the gain), then 8-bit quantisation.
+  const float sigma = cond.camera_noise * cond.light.gain;
+#pragma omp parallel for num_threads(comac::num_threads())
+  for (int64_t r = 0; r < H; ++r) {
+    for (int64_t c = 0; c < W; ++c) {
+      const int64_t i = r * W + c;
+      const uint64_t h = hash3(frame_seed, i, kSaltPixel);
+      const float luma_noise = approx_normal(h);
+      for (int ch = 0; ch < 3; ++ch) {
+        float& v = image[ch * HW + i];
+        float chroma = approx_normal(mix64(h + ch + 1));
+        v += sigma * (0.6f + 0.8f * std::sqrt(std::max(v, 0.0f))) * (0.7f * luma_noise + 0.5f * chroma);
+        v = std::round(clamp01(v) * 255.0f) * (1.0f / 255.0f);
+      }
+    }
+  }
+}
+
+}  // namespace comac::data::sim

@@ -1,0 +1,181 @@
+#include "comac/data/sim/scene.h"
+
+#include <embree3/rtcore.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <mutex>
+#include <string>
+
+#include "tensor/error.h"
+#include "tensor/threads.h"
+
+namespace comac::data::sim {
+
+namespace {
+
+// One Embree device for the process (creating one per scene would spawn thread pools).
+RTCDevice shared_device() {
+  static RTCDevice device = [] {
+    // Embree's own builder threads: as many as comac uses; no pinning on a shared machine.
+    std::string config = "threads=" + std::to_string(num_threads()) + ",set_affinity=0,verbose=0";
+    RTCDevice d = rtcNewDevice(config.c_str());
+    if (!d) throw Error(str("Embree: cannot create a device (error ", rtcGetDeviceError(nullptr), ")"));
+    return d;
+  }();
+  return device;
+}
+
+void check_device(const char* what) {
+  RTCError e = rtcGetDeviceError(shared_device());
+  COMAC_CHECK(e == RTC_ERROR_NONE, "Embree: ", what, " failed with error code ", static_cast<int>(e));
+}
+
+}  // namespace
+
+struct Scene::Impl {
+  RTCScene scene = nullptr;
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+  }
+};
+
+Scene::Scene() : impl_(std::make_unique<Impl>()) {}
+Scene::~Scene() = default;
+Scene::Scene(Scene&&) noexcept = default;
+Scene& Scene::operator=(Scene&&) noexcept = default;
+
+uint32_t Scene::add_part(const Part& part) {
+  COMAC_CHECK(!committed_, "Scene::add_part after commit");
+  parts_.push_back(part);
+  return static_cast<uint32_t>(parts_.size() - 1);
+}
+
+Part& Scene::edit_part(uint32_t i) {
+  COMAC_CHECK(!committed_ && i < parts_.size(), "Scene::edit_part ", i, (committed_ ? " after commit" : " out of range"));
+  return parts_[i];
+}
+
+uint32_t Scene::add_vertex(const Vec3& v) {
+  COMAC_CHECK(!committed_, "Scene::add_vertex after commit");
+  COMAC_CHECK(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z), "Scene: non-finite vertex (",
+              v.x, ", ", v.y, ", ", v.z, ")");
+  vertices_.push_back(v);
+  return static_cast<uint32_t>(vertices_.size() - 1);
+}
+
+void Scene::add_triangle(uint32_t a, uint32_t b, uint32_t c, uint32_t part) {
+  COMAC_CHECK(!committed_, "Scene::add_triangle after commit");
+  COMAC_CHECK(a < vertices_.size() && b < vertices_.size() && c < vertices_.size() && part < parts_.size(),
+              "Scene: triangle (", a, ", ", b, ", ", c, ") part ", part, " out of range");
+  indices_.insert(indices_.end(), {a, b, c});
+  tri_part_.push_back(part);
+}
+
+void Scene::commit() {
+  COMAC_CHECK(!committed_, "Scene::commit twice");
+  COMAC_CHECK(!tri_part_.empty(), "Scene::commit: no triangles");
+  RTCDevice dev = shared_device();
+  impl_->scene = rtcNewScene(dev);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_HIGH);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                         3 * sizeof(float), vertices_.size()));
+  auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                            3 * sizeof(uint32_t), tri_part_.size()));
+  check_device("allocating the geometry buffers");
+  for (size_t i = 0; i < vertices_.size(); ++i) {
+    vb[3 * i] = vertices_[i].x;
+    vb[3 * i + 1] = vertices_[i].y;
+    vb[3 * i + 2] = vertices_[i].z;
+  }
+  std::memcpy(ib, indices_.data(), indices_.size() * sizeof(uint32_t));
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(impl_->scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(impl_->scene);
+  check_device("building the BVH");
+  committed_ = true;
+}
+
+bool Scene::intersect(const Vec3& o, const Vec3& d, float tnear, float tfar, Hit* hit) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
+  rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
+  rh.ray.tnear = tnear;
+  rh.ray.tfar = tfar;
+  rh.ray.time = 0;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  hit->t = rh.ray.tfar;
+  hit->prim = rh.hit.primID;
+  hit->part = tri_part_[rh.hit.primID];
+  Vec3 n = normalize(Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+  hit->normal = dot(n, d) > 0 ? -n : n;
+  return true;
+}
+
+bool Scene::occluded(const Vec3& o, const Vec3& d, float tnear, float tfar) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay ray;
+  ray.org_x = o.x, ray.org_y = o.y, ray.org_z = o.z;
+  ray.dir_x = d.x, ray.dir_y = d.y, ray.dir_z = d.z;
+  ray.tnear = tnear;
+  ray.tfar = tfar;
+  ray.time = 0;
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+  rtcOccluded1(impl_->scene, &ctx, &ray);
+  return ray.tfar < 0;  // Embree sets tfar = -inf on a hit
+}
+
+bool Scene::intersect_reference(const Vec3& o, const Vec3& d, float tnear, float tfar, Hit* hit) const {
+  double best = tfar;
+  int64_t best_i = -1;
+  const double ox = o.x, oy = o.y, oz = o.z, dx = d.x, dy = d.y, dz = d.z;
+  for (size_t i = 0; i < tri_part_.size(); ++i) {
+    const Vec3& a = vertices_[indices_[3 * i]];
+    const Vec3& b = vertices_[indices_[3 * i + 1]];
+    const Vec3& c = vertices_[indices_[3 * i + 2]];
+    double e1x = b.x - a.x, e1y = b.y - a.y, e1z = b.z - a.z;
+    double e2x = c.x - a.x, e2y = c.y - a.y, e2z = c.z - a.z;
+    double px = dy * e2z - dz * e2y, py = dz * e2x - dx * e2z, pz = dx * e2y - dy * e2x;
+    double det = e1x * px + e1y * py + e1z * pz;
+    if (std::fabs(det) < 1e-14) continue;
+    double inv = 1.0 / det;
+    double tx = ox - a.x, ty = oy - a.y, tz = oz - a.z;
+    double u = (tx * px + ty * py + tz * pz) * inv;
+    if (u < 0 || u > 1) continue;
+    double qx = ty * e1z - tz * e1y, qy = tz * e1x - tx * e1z, qz = tx * e1y - ty * e1x;
+    double v = (dx * qx + dy * qy + dz * qz) * inv;
+    if (v < 0 || u + v > 1) continue;
+    double t = (e2x * qx + e2y * qy + e2z * qz) * inv;
+    if (t > tnear && t < best) {
+      best = t;
+      best_i = static_cast<int64_t>(i);
+    }
+  }
+  if (best_i < 0) return false;
+  const Vec3& a = vertices_[indices_[3 * best_i]];
+  const Vec3& b = vertices_[indices_[3 * best_i + 1]];
+  const Vec3& c = vertices_[indices_[3 * best_i + 2]];
+  Vec3 n = normalize(cross(b - a, c - a));
+  hit->t = static_cast<float>(best);
+  hit->prim = static_cast<uint32_t>(best_i);
+  hit->part = tri_part_[best_i];
+  hit->normal = dot(n, d) > 0 ? -n : n;
+  return true;
+}
+
+}  // namespace comac::data::sim
