@@ -23,6 +23,13 @@ struct Hit {
   Vec3 normal;         // unit geometric normal, facing the ray
 };
 
+// 16 rays traced together (a 4 x 4 pixel tile, or 16 shadow rays): Embree's packet kernels
+// share the traversal of coherent rays.
+struct RayPacket16 {
+  float ox[16], oy[16], oz[16], dx[16], dy[16], dz[16], tnear[16], tfar[16];
+  bool valid[16];
+};
+
 class Scene {
  public:
   Scene();
@@ -44,6 +51,9 @@ class Scene {
   // ---- queries (after commit; thread-safe) ----
   bool intersect(const Vec3& origin, const Vec3& dir, float tnear, float tfar, Hit* hit) const;
   bool occluded(const Vec3& origin, const Vec3& dir, float tnear, float tfar) const;
+  // Packet versions: got[k] / blocked[k] false for invalid rays.
+  void intersect16(const RayPacket16& rays, Hit* hits, bool* got) const;
+  void occluded16(const RayPacket16& rays, bool* blocked) const;
   // The same closest hit by brute force over every triangle (Moller-Trumbore, double): the
   // independent reference the tests hold Embree to.
   bool intersect_reference(const Vec3& origin, const Vec3& dir, float tnear, float tfar, Hit* hit) const;

@@ -311,17 +311,14 @@ SurfaceSample sample_surface(const Part& part, const Vec3& p, const Vec3& n, con
   return s;
 }
 
-Vec3 shade_hit(const Scene& scene, const Lighting& L, const Hit& hit, const Vec3& p, const Vec3& view, float dist) {
+Vec3 shade_hit(const Scene& scene, const Lighting& L, const Hit& hit, const Vec3& p, const Vec3& view, float dist,
+               bool sun_visible) {
   const Part& part = scene.part(hit.part);
   const Vec3& n = hit.normal;
   SurfaceSample s = sample_surface(part, p, n, L);
   // Sun with a hard shadow.
   Vec3 irr;
-  float ndl = dot(n, L.sun_dir);
-  if (ndl > 0 && (L.sun.x + L.sun.y + L.sun.z) > 1e-4f) {
-    Vec3 o = p + n * 0.02f;
-    if (!scene.occluded(o, L.sun_dir, 0.0f, 400.0f)) irr = L.sun * ndl;
-  }
+  if (sun_visible && needs_sun_ray(L, n)) irr = L.sun * dot(n, L.sun_dir);
   // Sky ambient: up-facing surfaces see the zenith, vertical ones the horizon and the ground.
   float up = n.z;
   Vec3 amb = lerp(L.sky_horizon * 0.55f, L.sky_zenith * 0.9f + L.sky_horizon * 0.2f, clamp01(0.5f + 0.5f * up));

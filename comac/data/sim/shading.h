@@ -50,9 +50,16 @@ struct SurfaceSample {
 };
 SurfaceSample sample_surface(const Part& part, const Vec3& p, const Vec3& n, const Lighting& L);
 
-// Outgoing radiance of a camera hit: lighting (with a shadow ray to the sun) and fog.
+// Does a surface with unit normal n need a shadow ray towards the sun?
+inline bool needs_sun_ray(const Lighting& L, const Vec3& n) {
+  return dot(n, L.sun_dir) > 0 && (L.sun.x + L.sun.y + L.sun.z) > 1e-4f;
+}
+// Where a shadow ray for a hit at p with normal n starts (off the surface, against acne).
+inline Vec3 shadow_origin(const Vec3& p, const Vec3& n) { return p + n * 0.02f; }
+
+// Outgoing radiance of a camera hit: lighting (sun_visible: the shadow ray's answer) and fog.
 Vec3 shade_hit(const Scene& scene, const Lighting& L, const Hit& hit, const Vec3& p, const Vec3& view_dir,
-               float distance);
+               float distance, bool sun_visible);
 
 // LiDAR reflectivity of a surface point in [0, 1] under the condition (snow, wetness).
 float lidar_reflectivity(const Part& part, const Vec3& p, const Vec3& n, const Condition& cond);

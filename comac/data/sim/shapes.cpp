@@ -1,5 +1,6 @@
 #include "comac/data/sim/shapes.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -10,10 +11,27 @@
 
 namespace comac::data::sim {
 
+// Large quads (ground, road, lawns) are cut into tiles of at most kTile metres: one huge
+// triangle overlaps every BVH node and slows every ray down.
+constexpr float kTile = 8.0f;
+
 void add_quad(Scene& s, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, uint32_t part) {
-  uint32_t i0 = s.add_vertex(a), i1 = s.add_vertex(b), i2 = s.add_vertex(c), i3 = s.add_vertex(d);
-  s.add_triangle(i0, i1, i2, part);
-  s.add_triangle(i0, i2, i3, part);
+  const int nu = std::max(1, static_cast<int>(std::ceil(std::max(length(b - a), length(c - d)) / kTile)));
+  const int nv = std::max(1, static_cast<int>(std::ceil(std::max(length(d - a), length(c - b)) / kTile)));
+  auto at = [&](int i, int j) {  // bilinear point i/nu along a->b, j/nv along a->d
+    float u = static_cast<float>(i) / nu, v = static_cast<float>(j) / nv;
+    return lerp(lerp(a, b, u), lerp(d, c, u), v);
+  };
+  std::vector<uint32_t> id((nu + 1) * (nv + 1));
+  for (int j = 0; j <= nv; ++j)
+    for (int i = 0; i <= nu; ++i) id[j * (nu + 1) + i] = s.add_vertex(at(i, j));
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      uint32_t i0 = id[j * (nu + 1) + i], i1 = id[j * (nu + 1) + i + 1];
+      uint32_t i2 = id[(j + 1) * (nu + 1) + i + 1], i3 = id[(j + 1) * (nu + 1) + i];
+      s.add_triangle(i0, i1, i2, part);
+      s.add_triangle(i0, i2, i3, part);
+    }
 }
 
 namespace {
