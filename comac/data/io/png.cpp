@@ -57,7 +57,7 @@ Tensor from_rgb8(const Rgb8Image& image) {
   Tensor t = Tensor::empty({3, H, W});
   float* p = t.data();
   for (int64_t i = 0; i < HW; ++i)
-    for (int c = 0; c < 3; ++c) p[c * HW + i] = image.rgb[3 * i + c] * (1.0f / 255.0f);
+    for (int c = 0; c < 3; ++c) p[c * HW + i] = image.rgb[3 * i + c] / 255.0f;
   return t;
 }
 

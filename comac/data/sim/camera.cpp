@@ -178,7 +178,7 @@ void render_camera(float* image, int32_t* raw_labels, float* depth, std::vector<
         const float u2 = static_cast<float>((h2 >> (20 * ch + 10)) & 1023) * (1.0f / 1024.0f);
         const float chroma = (u1 + u2 - 1.0f) * 2.45f;  // unit variance
         v += sigma * (0.6f + 0.8f * std::sqrt(std::max(v, 0.0f))) * (0.7f * luma_noise + 0.5f * chroma);
-        v = static_cast<float>(static_cast<int>(clamp01(v) * 255.0f + 0.5f)) * (1.0f / 255.0f);
+        v = static_cast<float>(static_cast<int>(clamp01(v) * 255.0f + 0.5f)) / 255.0f;  // as a PNG reads back
       }
     }
   }
