@@ -43,10 +43,11 @@ Rgb8Image overlay_points(const Frame& f, const IntTensor& cls, const ClassSet& c
   }
   const int64_t n = f.num_points();
   std::vector<Rgb8> colours = point_colours(cls, n, classes);
+  const int64_t dot = out.width >= 400 ? 2 : 1;  // dots stay apart on small images
   for (int64_t i = 0; i < n; ++i) {
     const int64_t r0 = f.pixels[2 * i], c0 = f.pixels[2 * i + 1];
-    for (int64_t r = r0; r <= std::min(out.height - 1, r0 + 1); ++r)
-      for (int64_t c = c0; c <= std::min(out.width - 1, c0 + 1); ++c) {
+    for (int64_t r = r0; r <= std::min(out.height - 1, r0 + dot - 1); ++r)
+      for (int64_t c = c0; c <= std::min(out.width - 1, c0 + dot - 1); ++c) {
         uint8_t* px = out.at(r, c);
         px[0] = colours[i].r, px[1] = colours[i].g, px[2] = colours[i].b;
       }

@@ -30,7 +30,14 @@ void finish_read(png_image& img, void* buffer, const std::string& path) {
   }
 }
 
-void write(png_image& img, const void* buffer, const std::string& path) {
+// Writes a width x height buffer of `format` (a PNG_FORMAT_*).
+void write(int64_t width, int64_t height, png_uint_32 format, const void* buffer, const std::string& path) {
+  png_image img;
+  std::memset(&img, 0, sizeof(img));
+  img.version = PNG_IMAGE_VERSION;
+  img.width = static_cast<png_uint_32>(width);
+  img.height = static_cast<png_uint_32>(height);
+  img.format = format;
   if (!png_image_write_to_file(&img, path.c_str(), 0, buffer, 0, nullptr)) {
     std::string msg = img.message;
     png_image_free(&img);
@@ -88,13 +95,7 @@ void write_png_rgb8(const std::string& path, const Rgb8Image& image) {
                   image.rgb.size() == static_cast<size_t>(3 * image.width * image.height),
               "PNG ", path, ": image of ", image.width, " x ", image.height, " with ", image.rgb.size(),
               " bytes");
-  png_image img;
-  std::memset(&img, 0, sizeof(img));
-  img.version = PNG_IMAGE_VERSION;
-  img.width = static_cast<png_uint_32>(image.width);
-  img.height = static_cast<png_uint_32>(image.height);
-  img.format = PNG_FORMAT_RGB;
-  write(img, image.rgb.data(), path);
+  write(image.width, image.height, PNG_FORMAT_RGB, image.rgb.data(), path);
 }
 
 void write_png_image(const std::string& path, const Tensor& image) {
@@ -122,13 +123,7 @@ void write_png_gray16(const std::string& path, const Gray16Image& image) {
                   image.values.size() == static_cast<size_t>(image.width * image.height),
               "PNG ", path, ": label image of ", image.width, " x ", image.height, " with ",
               image.values.size(), " values");
-  png_image img;
-  std::memset(&img, 0, sizeof(img));
-  img.version = PNG_IMAGE_VERSION;
-  img.width = static_cast<png_uint_32>(image.width);
-  img.height = static_cast<png_uint_32>(image.height);
-  img.format = PNG_FORMAT_LINEAR_Y;
-  write(img, image.values.data(), path);
+  write(image.width, image.height, PNG_FORMAT_LINEAR_Y, image.values.data(), path);
 }
 
 }  // namespace comac::data

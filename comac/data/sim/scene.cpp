@@ -140,19 +140,27 @@ bool Scene::occluded(const Vec3& o, const Vec3& d, float tnear, float tfar) cons
   return ray.tfar < 0;  // Embree sets tfar = -inf on a hit
 }
 
+namespace {
+void fill_packet(RTCRay16& ray, int* valid, const RayPacket16& rays) {
+  for (int k = 0; k < 16; ++k) {
+    valid[k] = rays.valid[k] ? -1 : 0;
+    ray.org_x[k] = rays.ox[k], ray.org_y[k] = rays.oy[k], ray.org_z[k] = rays.oz[k];
+    ray.dir_x[k] = rays.dx[k], ray.dir_y[k] = rays.dy[k], ray.dir_z[k] = rays.dz[k];
+    ray.tnear[k] = rays.tnear[k];
+    ray.tfar[k] = rays.tfar[k];
+    ray.time[k] = 0;
+    ray.mask[k] = 0xFFFFFFFFu;
+    ray.id[k] = static_cast<unsigned>(k);
+    ray.flags[k] = 0;
+  }
+}
+}  // namespace
+
 void Scene::intersect16(const RayPacket16& rays, Hit* hits, bool* got) const {
   alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[16];
+  fill_packet(rh.ray, valid, rays);
   for (int k = 0; k < 16; ++k) {
-    valid[k] = rays.valid[k] ? -1 : 0;
-    rh.ray.org_x[k] = rays.ox[k], rh.ray.org_y[k] = rays.oy[k], rh.ray.org_z[k] = rays.oz[k];
-    rh.ray.dir_x[k] = rays.dx[k], rh.ray.dir_y[k] = rays.dy[k], rh.ray.dir_z[k] = rays.dz[k];
-    rh.ray.tnear[k] = rays.tnear[k];
-    rh.ray.tfar[k] = rays.tfar[k];
-    rh.ray.time[k] = 0;
-    rh.ray.mask[k] = 0xFFFFFFFFu;
-    rh.ray.id[k] = static_cast<unsigned>(k);
-    rh.ray.flags[k] = 0;
     rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
   }
@@ -175,17 +183,7 @@ void Scene::intersect16(const RayPacket16& rays, Hit* hits, bool* got) const {
 void Scene::occluded16(const RayPacket16& rays, bool* blocked) const {
   alignas(64) RTCRay16 ray;
   alignas(64) int valid[16];
-  for (int k = 0; k < 16; ++k) {
-    valid[k] = rays.valid[k] ? -1 : 0;
-    ray.org_x[k] = rays.ox[k], ray.org_y[k] = rays.oy[k], ray.org_z[k] = rays.oz[k];
-    ray.dir_x[k] = rays.dx[k], ray.dir_y[k] = rays.dy[k], ray.dir_z[k] = rays.dz[k];
-    ray.tnear[k] = rays.tnear[k];
-    ray.tfar[k] = rays.tfar[k];
-    ray.time[k] = 0;
-    ray.mask[k] = 0xFFFFFFFFu;
-    ray.id[k] = static_cast<unsigned>(k);
-    ray.flags[k] = 0;
-  }
+  fill_packet(ray, valid, rays);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;

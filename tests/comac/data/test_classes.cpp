@@ -8,42 +8,37 @@
 
 using namespace comac::data;
 
-TEST(Classes, S2SMappingIsTheAppendixTable) {
-  const ClassSet& s = s2s_classes();
-  const std::vector<std::pair<int, std::vector<uint32_t>>> rows = {
-      {0, {10, 252, 18, 258}}, {1, {11, 15, 31, 32, 253, 255}}, {2, {30, 254}}, {3, {40, 60, 44}},
-      {4, {48}}, {5, {50}}, {6, {70, 71, 72}}, {7, {80}}, {8, {51}}, {9, {81}}, {10, {99}}};
+namespace {
+using Table = std::vector<std::pair<int, std::vector<uint32_t>>>;
+// Every listed raw id maps to its row's class; every other id (up to 300) is ignored.
+void expect_table(const ClassSet& s, const Table& rows) {
   std::set<uint32_t> mapped;
   for (auto& [cls, ids] : rows)
     for (uint32_t id : ids) {
-      EXPECT_EQ(s.map_raw(id), cls) << "raw id " << id;
+      EXPECT_EQ(s.map_raw(id), cls) << s.name << " raw id " << id;
       mapped.insert(id);
     }
   for (uint32_t id = 0; id < 300; ++id)
     if (!mapped.count(id)) {
-      EXPECT_EQ(s.map_raw(id), kIgnore) << "raw id " << id;
+      EXPECT_EQ(s.map_raw(id), kIgnore) << s.name << " raw id " << id;
     }
-  EXPECT_STREQ(s.names[8], "fence");
-  EXPECT_STREQ(s.names[6], "nature");
+}
+}  // namespace
+
+TEST(Classes, S2SMappingIsTheAppendixTable) {
+  expect_table(s2s_classes(), {{0, {10, 252, 18, 258}}, {1, {11, 15, 31, 32, 253, 255}}, {2, {30, 254}},
+                               {3, {40, 60, 44}}, {4, {48}}, {5, {50}}, {6, {70, 71, 72}}, {7, {80}}, {8, {51}},
+                               {9, {81}}, {10, {99}}});
+  EXPECT_STREQ(s2s_classes().names[8], "fence");
+  EXPECT_STREQ(s2s_classes().names[6], "nature");
 }
 
 TEST(Classes, S2WMappingIsTheAppendixTable) {
-  const ClassSet& s = s2w_classes();
-  const std::vector<std::pair<int, std::vector<uint32_t>>> rows = {
-      {0, {10, 252, 18, 258}}, {1, {11, 15, 31, 32, 253, 255}}, {2, {30, 254}}, {3, {40, 60, 44}},
-      {4, {48}}, {5, {50}}, {6, {70, 72}}, {7, {80}}, {8, {71}}, {9, {81}}, {10, {99}}};
-  std::set<uint32_t> mapped;
-  for (auto& [cls, ids] : rows)
-    for (uint32_t id : ids) {
-      EXPECT_EQ(s.map_raw(id), cls) << "raw id " << id;
-      mapped.insert(id);
-    }
-  for (uint32_t id = 0; id < 300; ++id)
-    if (!mapped.count(id)) {
-      EXPECT_EQ(s.map_raw(id), kIgnore) << "raw id " << id;
-    }
-  EXPECT_EQ(s.map_raw(51), kIgnore);  // fence ignored in S-to-W
-  EXPECT_STREQ(s.names[8], "trunk");
+  expect_table(s2w_classes(), {{0, {10, 252, 18, 258}}, {1, {11, 15, 31, 32, 253, 255}}, {2, {30, 254}},
+                               {3, {40, 60, 44}}, {4, {48}}, {5, {50}}, {6, {70, 72}}, {7, {80}}, {8, {71}},
+                               {9, {81}}, {10, {99}}});
+  EXPECT_EQ(s2w_classes().map_raw(51), kIgnore);  // fence ignored in S-to-W
+  EXPECT_STREQ(s2w_classes().names[8], "trunk");
 }
 
 TEST(Classes, CanonicalIdsMapBack) {

@@ -9,6 +9,7 @@
 #include "comac/data/sim/simulator.h"
 #include "tensor/random.h"
 #include "tensor/threads.h"
+#include "tests/support/test_support.h"
 
 using namespace comac;
 using namespace comac::data;
@@ -196,4 +197,17 @@ TEST(Simulator, HalvesContinueOneDrive) {
   EXPECT_TRUE(same_bytes(fb.image, fw.image));
   EXPECT_EQ(fb.index, 1);
   EXPECT_EQ(fb.sequence, "D-O-2");
+}
+
+TEST(Simulator, WarmFrameLoopDoesNotAllocate) {
+  SequenceSpec spec = spec_of("s2s", "04-R-Night");
+  spec.frames = 4;
+  SequenceSimulator sim(spec, 96, 64, s2s_classes());
+  Frame f;
+  for (int64_t i = 0; i < spec.frames; ++i) sim.render(i, f);  // warm: buffers and pool blocks
+  const uint64_t news = test::operator_new_calls();
+  const uint64_t os = StoragePool::global().stats().os_allocations;
+  for (int64_t i = 0; i < spec.frames; ++i) sim.render(i, f);
+  EXPECT_EQ(test::operator_new_calls() - news, 0u);
+  EXPECT_EQ(StoragePool::global().stats().os_allocations - os, 0u);
 }
