@@ -9,13 +9,15 @@ namespace comac::data {
 
 namespace {
 
-// Source domain (the SemanticKITTI analogue): day, summer, HDL-64E-like LiDAR, KITTI camera
-// geometry, Karlsruhe-like suburb; the sun's position varies per sequence.
+// Source domain (the SemanticKITTI analogue): day, summer, HDL-64E-like LiDAR, the full KITTI
+// camera (1241 x 376 at half size: 620 x 188) so that training can take xMUDA's random bottom
+// crops (crop.h: 480 x 302 at full size, 240 x 151 at half size); Karlsruhe-like suburb; the
+// sun's position varies per sequence.
 const char* kSimKittiTrain = R"(# sim-kitti train: the source domain (SemanticKITTI analogue)
 stream sim-kitti-train
 classes s2s
-image 240x151
-default style=kitti lidar=hdl64 camera=kitti conditions=varied-sun+summer frames=60 step=0.8
+image 620x188
+default style=kitti lidar=hdl64 camera=kitti-full conditions=varied-sun+summer frames=60 step=0.8
 sequence train-00 seed=1000
 sequence train-01 seed=1001
 sequence train-02 seed=1002
@@ -37,8 +39,8 @@ sequence train-15 seed=1015
 const char* kSimKittiVal = R"(# sim-kitti val: held-out scenes of the source domain
 stream sim-kitti-val
 classes s2s
-image 240x151
-default style=kitti lidar=hdl64 camera=kitti conditions=varied-sun+summer frames=40 step=0.8
+image 620x188
+default style=kitti lidar=hdl64 camera=kitti-full conditions=varied-sun+summer frames=40 step=0.8
 sequence val-00 seed=2000
 sequence val-01 seed=2001
 sequence val-02 seed=2002

@@ -53,8 +53,9 @@ class Builder {
   Builder(Scene& s, const SceneStyle& st, const Season& season, uint64_t seed, float length)
       : s_(s), st_(st), season_(season), rng_(seed), L_(length) {
     W2_ = st.lanes * st.lane_width / 2 + st.parking_width;
-    y_sw0_ = W2_ + kCurbWidth;
-    y_front_ = y_sw0_ + st.sidewalk_width;
+    y_sw0_ = W2_ + kCurbWidth;           // behind the curb: the verge, then the paving
+    y_pav0_ = y_sw0_ + st.verge_width;
+    y_front_ = y_pav0_ + st.sidewalk_width;
   }
 
   Street build(float ego_x0, float ego_x1) {
@@ -209,7 +210,11 @@ class Builder {
     s_.edit_part(paving).p[0] = U(0.4f, 0.8f);
     const float h = st_.curb_height;
     add_box(s_, (a + b) / 2, side * (W2_ + kCurbWidth / 2), 0, b - a, kCurbWidth, h, 0, curb);
-    add_box(s_, (a + b) / 2, side * (y_sw0_ + st_.sidewalk_width / 2), 0, b - a, st_.sidewalk_width, h, 0, paving);
+    add_box(s_, (a + b) / 2, side * (y_pav0_ + st_.sidewalk_width / 2), 0, b - a, st_.sidewalk_width, h, 0, paving);
+    if (st_.verge_width > 0) {  // grass strip between curb and paving (street trees stand on it)
+      uint32_t verge = terrain_part();
+      add_box(s_, (a + b) / 2, side * (y_sw0_ + st_.verge_width / 2), 0, b - a, st_.verge_width, h, 0, verge);
+    }
     // Lawn strip beyond the sidewalk (buildings stand on it).
     float y0 = side * y_front_, y1 = side * (y_front_ + 70);
     add_quad(s_, {a, y0, kYardZ}, {b, y0, kYardZ}, {b, y1, kYardZ}, {a, y1, kYardZ}, yard_);
@@ -261,15 +266,36 @@ class Builder {
     if (d > 1.5f) yard(side, bx0, bx1, y_front_, y0);
   }
 
+  // A hedge, fence or nothing along the front of a yard or lot.
+  void frontage(int side, float x0, float x1) {
+    if (P(st_.hedge_prob))
+      hedge(side, x0 + 0.3f, x1 - 0.3f, y_front_ + 0.6f);
+    else if (P(st_.fence_prob))
+      fence(side, x0 + 0.3f, x1 - 0.3f, y_front_ + 0.3f);
+  }
+
+  void hedge(int side, float x0, float x1, float y) {
+    Part b;
+    b.fine = FineClass::Bush;
+    b.texture = Texture::Leaves;
+    b.flags = kVegetation | kSnowable;
+    b.albedo = Vec3(1, 1, 1) * U(0.75f, 1.0f);
+    b.reflectivity = 0.5f;
+    b.p[0] = 1.0f;  // evergreen (privet, yew)
+    b.seed = seed32();
+    uint32_t p = s_.add_part(b);
+    add_box(s_, (x0 + x1) / 2, side * y, kYardZ, x1 - x0, U(0.7f, 1.1f), U(0.9f, 1.8f), 0, p);
+  }
+
   void yard(int side, float x0, float x1, float y0, float y1) {
-    if (P(st_.fence_prob)) fence(side, x0 + 0.3f, x1 - 0.3f, y0 + 0.3f);
+    frontage(side, x0, x1);
     int nb = P(st_.bush_prob) ? I(1, 3) : 0;
-    for (int i = 0; i < nb; ++i) bush(U(x0 + 1, x1 - 1), side * U(y0 + 0.8f, std::max(y0 + 0.9f, y1 - 0.8f)));
+    for (int i = 0; i < nb; ++i) bush(U(x0 + 1, x1 - 1), side * U(y0 + 1.6f, std::max(y0 + 1.7f, y1 - 0.8f)));
     if (y1 - y0 > 4 && P(st_.yard_trees * 0.4f)) tree(U(x0 + 2, x1 - 2), side * U(y0 + 2, y1 - 1.5f), kYardZ);
   }
 
   void open_lot(int side, float x0, float x1) {
-    if (P(st_.fence_prob)) fence(side, x0 + 0.3f, x1 - 0.3f, y_front_ + 0.3f);
+    frontage(side, x0, x1);
     int nt = poisson(st_.yard_trees);
     for (int i = 0; i < nt; ++i) tree(U(x0 + 1.5f, x1 - 1.5f), side * (y_front_ + U(2.5f, 14)), kYardZ);
     int nb = P(st_.bush_prob) ? I(1, 4) : 0;
@@ -369,7 +395,8 @@ class Builder {
       for (float x = std::max(a, -40.0f) + U(2, 6); x < b - 2; x += st_.tree_spacing * U(0.8f, 1.2f)) {
         bool near_lamp = false;
         for (float l : lamps) near_lamp |= std::fabs(l - x) < 2.5f;
-        if (!near_lamp && P(st_.tree_prob)) tree(x, side * (y_sw0_ + 0.9f), st_.curb_height);
+        float y = st_.verge_width > 1.0f ? y_sw0_ + st_.verge_width / 2 : y_sw0_ + 0.9f;
+        if (!near_lamp && P(st_.tree_prob)) tree(x, side * y, st_.curb_height);
       }
     }
   }
@@ -592,7 +619,7 @@ class Builder {
         continue;
       }
       if (in_gap(x, 1)) continue;
-      float y = side * U(y_sw0_ + 0.4f, y_front_ - 0.3f);
+      float y = side * U(y_pav0_ + 0.4f, y_front_ - 0.3f);
       float yaw = P(0.7f) ? (P(0.5f) ? 0 : kPi) + U(-0.3f, 0.3f) : U(-kPi, kPi);
       person(x, y, yaw, FineClass::Person, st_.curb_height);
       if (P(0.3f)) person(x + U(0.5f, 1.0f), y + side * U(-0.6f, 0.6f), yaw, FineClass::Person, st_.curb_height);
@@ -664,7 +691,7 @@ class Builder {
   const Season& season_;
   Rng rng_;
   float L_;
-  float W2_ = 0, y_sw0_ = 0, y_front_ = 0;
+  float W2_ = 0, y_sw0_ = 0, y_pav0_ = 0, y_front_ = 0;
   uint32_t asphalt_ = 0, yard_ = 0;
   std::vector<std::pair<float, float>> gaps_;
   Street street_;

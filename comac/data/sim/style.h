@@ -23,23 +23,25 @@ struct SceneStyle {
   int lanes = 2;                  // driving lanes, both directions together
   float lane_width = 3.3f;        // m
   float parking_width = 2.2f;     // parking strip on each side (0 = none)
-  float sidewalk_width = 2.8f;
+  float verge_width = 1.6f;       // grass strip between curb and sidewalk (0 = none)
+  float sidewalk_width = 2.2f;
   float curb_height = 0.15f;
   float lot_min = 9, lot_max = 20;       // lot width along the street (m)
-  float open_lot_prob = 0.3f;            // lots without a building (lawn, trees, fence)
+  float open_lot_prob = 0.35f;           // lots without a building (lawn, trees, fence)
   float building_gap = 1.5f;             // max gap between neighbouring buildings (0 = terraced)
   float setback_min = 0, setback_max = 4;  // front yard depth (m)
   int floors_min = 2, floors_max = 4;
   float floor_height = 3.1f;
   float gable_prob = 0.45f;              // pitched roofs
-  float tree_spacing = 12;               // street trees along the curb (0 = none)
-  float tree_prob = 0.7f;
+  float tree_spacing = 10;               // street trees along the curb (0 = none)
+  float tree_prob = 0.8f;
   float yard_trees = 1.2f;               // trees per open lot / deep yard
   float conifer_prob = 0.15f;
   float bush_prob = 0.6f;
-  float fence_prob = 0.55f;              // fence along a yard or open lot
-  float parked_car_prob = 0.55f;         // per 6 m slot of the parking strip
-  float traffic_cars = 4;                // cars per 100 m in the oncoming / other lanes
+  float hedge_prob = 0.45f;              // hedge along a yard or open lot
+  float fence_prob = 0.55f;              // else a fence
+  float parked_car_prob = 0.4f;          // per 6 m slot of the parking strip
+  float traffic_cars = 3;                // cars per 100 m in the oncoming / other lanes
   float persons = 5;                     // per 100 m
   float bikes = 2.5f;                    // per 100 m (parked or ridden)
   float lamp_spacing = 30;               // street lights (m)
