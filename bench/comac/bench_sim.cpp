@@ -1,6 +1,6 @@
 // One simulated frame: the LiDAR sweep in view, the camera image with shading and shadows, the
 // label image and the labels (the scene is built once, outside the timing). Target: <= 50 ms at
-// 480 x 302 on 2 threads. Args: stream (0 sim-kitti, 1 s2s, 2 s2w), sequence index, width,
+// 480 x 302 on 2 threads (the target streams' paper size). Args: stream (0 sim-kitti, 1 s2s, 2 s2w), sequence index, width,
 // height, threads.
 #include <benchmark/benchmark.h>
 
@@ -44,7 +44,8 @@ static void BM_SimFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_SimFrame)
     ->ArgNames({"stream", "seq", "W", "H", "threads"})
-    ->Args({0, 0, 480, 302, 2})  // sim-kitti day
+    ->Args({0, 0, 620, 188, 2})   // sim-kitti day, its default size (half KITTI)
+    ->Args({0, 0, 1241, 376, 2})  // sim-kitti day, KITTI's full size
     ->Args({1, 0, 480, 302, 2})  // s2s 01-Spring
     ->Args({1, 5, 480, 302, 2})  // s2s 02-Night (headlights, lamps)
     ->Args({1, 8, 480, 302, 2})  // s2s 01-Fog

@@ -498,9 +498,6 @@ class Builder {
     Vec3 paint = colour(pal[rng_.below(pal.size())], 0.05f);
     FineClass cls = type == 9 ? FineClass::Truck : FineClass::Car;
     uint32_t body = part(cls, Texture::CarPaint, paint, 0.35f, kSnowable | kWettable);
-    Part& bp = s_.edit_part(body);
-    bp.origin = {x, y, 0};
-    bp.yaw = yaw;
     uint32_t glass = part(cls, Texture::CarGlass, srgb(30, 35, 40), 0.1f, kSnowable, paint);
     uint32_t rubber = part(cls, Texture::Rubber, srgb(20, 20, 20), 0.1f);
     float Lc, Wc, zb, hb, hc, tl, shift;
@@ -513,7 +510,11 @@ class Builder {
     }
     const float c = std::cos(yaw), s = std::sin(yaw);
     auto at = [&](float lx, float ly) { return Vec3(x + c * lx - s * ly, y + s * lx + c * ly, 0); };
-    // Lamp zone on the front and back faces: lateral centre, top and bottom.
+    // Texture frame, and the lamp zone on the front and back faces: lateral centre, bottom, top.
+    // (Fetched here: a Part reference does not survive the adding of further parts.)
+    Part& bp = s_.edit_part(body);
+    bp.origin = {x, y, 0};
+    bp.yaw = yaw;
     bp.p[0] = Wc / 2 - 0.3f;
     bp.p[1] = zb + hb - 0.32f;
     bp.p[2] = zb + hb - 0.12f;
