@@ -65,9 +65,21 @@ void set_key(SequenceSpec& s, const std::string& key, const std::string& v, cons
     COMAC_CHECK(s.step > 0 && s.step <= 10, where, ": step must be in (0, 10] metres");
   } else if (key == "path") {
     s.path = v;
+  } else if (key == "lidar_beams") {
+    s.lidar_beams = static_cast<int>(parse_int(v, where, key));
+    COMAC_CHECK(s.lidar_beams >= 2 && s.lidar_beams <= 256, where, ": lidar_beams must be in 2..256");
+  } else if (key == "lidar_top" || key == "lidar_bottom") {
+    float deg = parse_float(v, where, key);
+    COMAC_CHECK(deg > -90 && deg < 90, where, ": ", key, " must be in (-90, 90) degrees");
+    (key == "lidar_top" ? s.lidar_top : s.lidar_bottom) = deg;
+  } else if (key == "lidar_step" || key == "lidar_height" || key == "lidar_range") {
+    float x = parse_float(v, where, key);
+    COMAC_CHECK(x > 0 && x <= 1000, where, ": ", key, " must be in (0, 1000]");
+    (key == "lidar_step" ? s.lidar_step : key == "lidar_height" ? s.lidar_height : s.lidar_range) = x;
   } else {
     throw Error(str(where, ": unknown key '", key,
-                    "' (known: seed, frames, part, conditions, style, lidar, camera, step, path)"));
+                    "' (known: seed, frames, part, conditions, style, lidar, camera, step, path, lidar_beams, "
+                    "lidar_top, lidar_bottom, lidar_step, lidar_height, lidar_range)"));
   }
 }
 
@@ -144,6 +156,12 @@ std::string to_text(const StreamConfig& c) {
     o << " conditions=" << s.conditions << " style=" << s.style << " lidar=" << s.lidar << " camera=" << s.camera
       << " step=" << s.step;
     if (!s.path.empty()) o << " path=" << s.path;
+    if (s.lidar_beams) o << " lidar_beams=" << s.lidar_beams;
+    if (!std::isnan(s.lidar_top)) o << " lidar_top=" << s.lidar_top;
+    if (!std::isnan(s.lidar_bottom)) o << " lidar_bottom=" << s.lidar_bottom;
+    if (s.lidar_step > 0) o << " lidar_step=" << s.lidar_step;
+    if (s.lidar_height > 0) o << " lidar_height=" << s.lidar_height;
+    if (s.lidar_range > 0) o << " lidar_range=" << s.lidar_range;
     o << "\n";
   }
   return o.str();

@@ -10,8 +10,11 @@
 // Sequence keys: seed (scene seed), frames, part=k/n (this sequence is part k of one trajectory
 // cut into n: the parts share the scene and drive on), conditions (presets joined by '+', see
 // sim/conditions.h), style (sim/style.h), lidar and camera (sim/sensors.h), step (metres per
-// frame), path (a SemanticKITTI sequence folder to read instead of simulating).
+// frame), path (a SemanticKITTI sequence folder to read instead of simulating), and overrides of
+// the LiDAR preset: lidar_beams, lidar_top, lidar_bottom (degrees; beams evenly between them),
+// lidar_step (azimuth degrees), lidar_height (m), lidar_range (max range, m).
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -29,6 +32,9 @@ struct SequenceSpec {
   std::string camera = "kitti";
   float step = 0.8f;  // 8 m/s at 10 Hz
   std::string path;   // non-empty: SemanticKITTI folder
+  // LiDAR overrides (0 or NaN: the preset's value).
+  int lidar_beams = 0;
+  float lidar_top = NAN, lidar_bottom = NAN, lidar_step = 0, lidar_height = 0, lidar_range = 0;
   int line = 0;       // where it was declared, for errors
 };
 

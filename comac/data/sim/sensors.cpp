@@ -7,13 +7,17 @@
 
 namespace comac::data::sim {
 
+void set_even_beams(LidarConfig& l, int n, float top, float bottom) {
+  COMAC_CHECK(n >= 2 && top > bottom, "LiDAR ", l.name, ": ", n, " beams from ", top, " to ", bottom,
+              " deg (need >= 2 beams, top above bottom)");
+  l.elevations_deg.clear();
+  for (int i = 0; i < n; ++i) l.elevations_deg.push_back(top + (bottom - top) * i / (n - 1));
+}
+
 LidarConfig lidar_preset(const std::string& name) {
   LidarConfig l;
   l.name = name;
-  auto even = [&](int n, float top, float bottom) {
-    l.elevations_deg.clear();
-    for (int i = 0; i < n; ++i) l.elevations_deg.push_back(top + (bottom - top) * i / (n - 1));
-  };
+  auto even = [&](int n, float top, float bottom) { set_even_beams(l, n, top, bottom); };
   if (name == "hdl64") {
     for (int i = 0; i < 32; ++i) l.elevations_deg.push_back(2.0f + (-8.33f - 2.0f) * i / 31);
     for (int i = 0; i < 32; ++i) l.elevations_deg.push_back(-8.83f + (-24.9f + 8.83f) * i / 31);

@@ -47,6 +47,8 @@ struct CameraConfig {
 };
 
 LidarConfig lidar_preset(const std::string& name);
+// Evenly spaced beams from top to bottom (degrees), replacing the preset's pattern.
+void set_even_beams(LidarConfig& lidar, int beams, float top_deg, float bottom_deg);
 CameraConfig camera_preset(const std::string& name, int64_t width, int64_t height);
 std::vector<std::string> lidar_preset_names();
 std::vector<std::string> camera_preset_names();

@@ -28,6 +28,13 @@ SequenceSimulator::SequenceSimulator(const SequenceSpec& spec, int64_t width, in
   cond_ = make_condition(spec.conditions);
   style_ = scene_style(spec.style);
   lidar_ = lidar_preset(spec.lidar);
+  if (spec.lidar_beams > 0 || !std::isnan(spec.lidar_top) || !std::isnan(spec.lidar_bottom))
+    set_even_beams(lidar_, spec.lidar_beams > 0 ? spec.lidar_beams : static_cast<int>(lidar_.elevations_deg.size()),
+                   std::isnan(spec.lidar_top) ? lidar_.elevations_deg.front() : spec.lidar_top,
+                   std::isnan(spec.lidar_bottom) ? lidar_.elevations_deg.back() : spec.lidar_bottom);
+  if (spec.lidar_step > 0) lidar_.azimuth_step_deg = spec.lidar_step;
+  if (spec.lidar_height > 0) lidar_.height = spec.lidar_height;
+  if (spec.lidar_range > 0) lidar_.max_range = spec.lidar_range;
   camera_ = camera_preset(spec.camera, width, height);
   calib_ = rig_calib(camera_);
   projection_ = calib_.projection();

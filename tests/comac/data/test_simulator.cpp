@@ -211,3 +211,28 @@ TEST(Simulator, WarmFrameLoopDoesNotAllocate) {
   EXPECT_EQ(test::operator_new_calls() - news, 0u);
   EXPECT_EQ(StoragePool::global().stats().os_allocations - os, 0u);
 }
+
+TEST(Simulator, LidarOverridesShapeTheSweep) {
+  SequenceSpec spec = spec_of("sim-kitti", "train-04");
+  spec.frames = 1;
+  spec.lidar_beams = 8;
+  spec.lidar_top = -2;
+  spec.lidar_bottom = -16;
+  spec.lidar_height = 2.0f;
+  spec.lidar_range = 30;
+  SequenceSimulator sim(spec, 120, 76, s2s_classes());
+  ASSERT_EQ(sim.lidar().elevations_deg.size(), 8u);
+  EXPECT_EQ(sim.lidar().elevations_deg[7], -16.0f);
+  EXPECT_EQ(sim.pose(0).sensor.z, 2.0f);
+  Frame f;
+  sim.render(0, f);
+  ASSERT_GT(f.num_points(), 100);
+  for (int64_t i = 0; i < f.num_points(); ++i) {
+    const float* q = f.points.data() + 4 * i;
+    const float r = length(Vec3(q[0], q[1], q[2]));
+    ASSERT_LT(r, 30.2f);
+    const float el = std::atan2(q[2], std::sqrt(q[0] * q[0] + q[1] * q[1])) * 180.0f / kPi;
+    ASSERT_GT(el, -16.1f);
+    ASSERT_LT(el, -1.9f);
+  }
+}

@@ -120,3 +120,20 @@ TEST(Conditions, ComposeAcrossGroupsInAnyOrder) {
   std::string e = error_of([] { make_condition("night+snowstorm"); });
   EXPECT_NE(e.find("snowstorm"), std::string::npos) << e;
 }
+
+TEST(StreamConfig, LidarOverrides) {
+  StreamConfig c = parse_stream_config(
+      "sequence a lidar=hdl64 lidar_beams=16 lidar_top=5 lidar_bottom=-20 lidar_step=0.5 lidar_height=2.5 "
+      "lidar_range=60\nsequence b lidar=hdl32\n",
+      "c");
+  const SequenceSpec& a = c.sequences[0];
+  EXPECT_EQ(a.lidar_beams, 16);
+  EXPECT_EQ(a.lidar_top, 5.0f);
+  EXPECT_EQ(a.lidar_height, 2.5f);
+  EXPECT_TRUE(std::isnan(c.sequences[1].lidar_top));
+  StreamConfig back = parse_stream_config(to_text(c), "c");
+  EXPECT_EQ(back.sequences[0].lidar_range, 60.0f);
+  EXPECT_EQ(back.sequences[0].lidar_bottom, -20.0f);
+  std::string e = error_of([] { parse_stream_config("sequence a lidar_beams=1\n", "c"); });
+  EXPECT_NE(e.find("lidar_beams"), std::string::npos) << e;
+}
