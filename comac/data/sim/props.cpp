@@ -91,8 +91,10 @@ void Props::tree(float x, float y, float z0) {
     float zc = z0 + trunk_h + r * 0.75f;
     add_ellipsoid(s_, {x, y, zc}, {r, r, r * 0.85f}, lp, season_.bare_trees ? 0.3f : 0.18f, seed32());
     if (P(0.5f))
-      add_ellipsoid(s_, {x + U(-0.8f, 0.8f) * r, y + U(-0.8f, 0.8f) * r, zc + U(-0.3f, 0.4f) * r},
-                    Vec3(r, r, r * 0.8f) * U(0.5f, 0.75f), lp, 0.2f, seed32());
+      const Vec3 c2{x + U(-0.8f, 0.8f) * r, y + U(-0.8f, 0.8f) * r, zc + U(-0.3f, 0.4f) * r};  // in order
+      const float k = U(0.5f, 0.75f);
+      const uint32_t bumps = seed32();
+      add_ellipsoid(s_, c2, Vec3(r, r, r * 0.8f) * k, lp, 0.2f, bumps);
   }
 }
 
@@ -105,7 +107,8 @@ void Props::bush(float x, float y, float z) {
 
 void Props::hedge(float x0, float x1, float y, float z) {
   uint32_t p = foliage_part(FineClass::Bush, U(0.75f, 1.0f), true);  // evergreen (privet, yew)
-  add_box(s_, (x0 + x1) / 2, y, z, x1 - x0, U(0.7f, 1.1f), U(0.9f, 1.8f), 0, p);
+  const float depth = U(0.7f, 1.1f), height = U(0.9f, 1.8f);
+  add_box(s_, (x0 + x1) / 2, y, z, x1 - x0, depth, height, 0, p);
 }
 
 void Props::fence(float x0, float x1, float y, float z) {
@@ -281,7 +284,8 @@ void Props::bicycle(float x, float y, float yaw, float lift, bool rider) {
 void Props::bin(float x, float y, float z) {
   Rgb bc = P(0.4f) ? Rgb{40, 90, 50} : (P(0.5f) ? Rgb{60, 60, 65} : Rgb{40, 70, 140});
   uint32_t p = part(FineClass::Bin, Texture::Plain, colour(bc), 0.3f, kSnowable);
-  add_box(s_, x, y, z, 0.6f, 0.6f, U(0.9f, 1.15f), U(-0.2f, 0.2f), p);
+  const float height = U(0.9f, 1.15f), yaw = U(-0.2f, 0.2f);
+  add_box(s_, x, y, z, 0.6f, 0.6f, height, yaw, p);
 }
 
 void Props::cones(float x, float y, float z) {

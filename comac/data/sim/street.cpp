@@ -17,6 +17,8 @@ constexpr float kRoadZ = 0.0f;      // carriageway surface
 constexpr float kGroundZ = -0.02f;  // base terrain, below everything else
 constexpr float kYardZ = 0.10f;     // lawns beside the sidewalk
 
+// Every random draw is its own statement (or in a braced list, which C++ orders): the order of
+// evaluation of function arguments is unspecified, and the street must not depend on the compiler.
 class Builder : public Props {
  public:
   Builder(Scene& s, const SceneStyle& st, const Season& season, uint64_t seed, float length)
@@ -213,25 +215,37 @@ class Builder : public Props {
   void yard(int side, float x0, float x1, float y0, float y1) {
     frontage(side, x0, x1);
     int nb = P(st_.bush_prob) ? I(1, 3) : 0;
-    for (int i = 0; i < nb; ++i) bush(U(x0 + 1, x1 - 1), side * U(y0 + 1.6f, std::max(y0 + 1.7f, y1 - 0.8f)), kYardZ);
-    if (y1 - y0 > 4 && P(st_.yard_trees * 0.4f)) tree(U(x0 + 2, x1 - 2), side * U(y0 + 2, y1 - 1.5f), kYardZ);
+    for (int i = 0; i < nb; ++i) {
+      const float bx = U(x0 + 1, x1 - 1), by = U(y0 + 1.6f, std::max(y0 + 1.7f, y1 - 0.8f));
+      bush(bx, side * by, kYardZ);
+    }
+    if (y1 - y0 > 4 && P(st_.yard_trees * 0.4f)) {
+      const float tx = U(x0 + 2, x1 - 2), ty = U(y0 + 2, y1 - 1.5f);
+      tree(tx, side * ty, kYardZ);
+    }
   }
 
   void open_lot(int side, float x0, float x1) {
     frontage(side, x0, x1);
     int nt = poisson(st_.yard_trees);
-    for (int i = 0; i < nt; ++i) tree(U(x0 + 1.5f, x1 - 1.5f), side * (y_front_ + U(2.5f, 14)), kYardZ);
+    for (int i = 0; i < nt; ++i) {
+      const float tx = U(x0 + 1.5f, x1 - 1.5f), ty = y_front_ + U(2.5f, 14);
+      tree(tx, side * ty, kYardZ);
+    }
     int nb = P(st_.bush_prob) ? I(1, 4) : 0;
-    for (int i = 0; i < nb; ++i) bush(U(x0 + 1, x1 - 1), side * (y_front_ + U(1.2f, 8)), kYardZ);
+    for (int i = 0; i < nb; ++i) {
+      const float bx = U(x0 + 1, x1 - 1), by = y_front_ + U(1.2f, 8);
+      bush(bx, side * by, kYardZ);
+    }
     // Something behind: a low shed or the next row of houses, so the view ends in structure.
     if (P(0.6f)) {
       uint32_t back = part(FineClass::Building, Texture::Facade, colour(facade_palette(st_.palette)[0]), 0.3f);
       Part& p = s_.edit_part(back);
       p.p[0] = 3.0f, p.p[1] = st_.floor_height, p.p[2] = 0.5f, p.p[3] = 0.5f, p.origin = {x0, 0, 0};
-      float depth = U(8, 12);
-      add_box(s_, (x0 + x1) / 2, side * (y_front_ + 22 + depth / 2), 0, x1 - x0 - 1, depth,
-              3.8f + I(0, 2) * st_.floor_height, 0, back,
-              part(FineClass::Roof, Texture::Roof, colour({95, 95, 92}), 0.25f, kSnowable));
+      const float depth = U(8, 12);
+      const float height = 3.8f + I(0, 2) * st_.floor_height;
+      const uint32_t roof = part(FineClass::Roof, Texture::Roof, colour({95, 95, 92}), 0.25f, kSnowable);
+      add_box(s_, (x0 + x1) / 2, side * (y_front_ + 22 + depth / 2), 0, x1 - x0 - 1, depth, height, 0, back, roof);
     }
   }
 
@@ -245,7 +259,8 @@ class Builder : public Props {
         lamp_post(x, side * (W2_ + 0.55f), -side * 1.8f);
         lamps.push_back(x);
         if (P(st_.sign_prob)) {
-          float xs = x + U(3, 6) * (P(0.5f) ? 1 : -1);
+          const float offset = U(3, 6);
+          const float xs = x + (P(0.5f) ? offset : -offset);
           if (xs > a + 1 && xs < b - 1) sign(xs, side * (W2_ + 0.6f), side < 0 ? -1.0f : 1.0f);  // faces its side's traffic
         }
       }
@@ -301,7 +316,11 @@ class Builder : public Props {
     if (st_.parking_width <= 0) return;
     const float y = side * (W2_ - st_.parking_width / 2 - 0.05f);
     for (float x = std::max(a, -40.0f) + U(0, 3); x < b - 3; x += U(5.8f, 7.0f))
-      if (!in_gap(x, 6) && P(st_.parked_car_prob)) car(x, y + U(-0.1f, 0.1f), side < 0 ? U(-0.03f, 0.03f) : kPi);
+      if (!in_gap(x, 6) && P(st_.parked_car_prob)) {
+        const float dy = U(-0.1f, 0.1f);
+        const float yaw = side < 0 ? U(-0.03f, 0.03f) : kPi;
+        car(x, y + dy, yaw);
+      }
   }
 
   std::vector<std::pair<float, float>> lanes() const {  // (centre y, yaw) of each driving lane
@@ -326,11 +345,15 @@ class Builder : public Props {
       for (auto [px, py] : placed) clash |= std::fabs(px - x) < 9 && std::fabs(py - y) < 1;
       if (clash) continue;
       placed.push_back({x, y});
-      car(x, y + U(-0.3f, 0.3f), yaw + U(-0.03f, 0.03f));
+      const float dy = U(-0.3f, 0.3f), dyaw = U(-0.03f, 0.03f);
+      car(x, y + dy, yaw + dyaw);
     }
     // Traffic ahead in the ego lane, beyond the driven range.
     for (float x = street_.ego_x_end + U(15, 25); x < L_ - 5; x += U(9, 16))
-      if (P(0.6f)) car(x, street_.ego_y + U(-0.2f, 0.2f), U(-0.03f, 0.03f));
+      if (P(0.6f)) {
+        const float dy = U(-0.2f, 0.2f), yaw = U(-0.03f, 0.03f);
+        car(x, street_.ego_y + dy, yaw);
+      }
   }
 
   void pedestrians() {
@@ -348,9 +371,18 @@ class Builder : public Props {
       }
       if (in_gap(x, 1)) continue;
       float y = side * U(y_pav0_ + 0.4f, y_front_ - 0.3f);
-      float yaw = P(0.7f) ? (P(0.5f) ? 0 : kPi) + U(-0.3f, 0.3f) : U(-kPi, kPi);
+      float yaw;
+      if (P(0.7f)) {  // walking along the street
+        const float dir = P(0.5f) ? 0 : kPi;
+        yaw = dir + U(-0.3f, 0.3f);
+      } else {
+        yaw = U(-kPi, kPi);
+      }
       person(x, y, yaw, FineClass::Person, st_.curb_height);
-      if (P(0.3f)) person(x + U(0.5f, 1.0f), y + side * U(-0.6f, 0.6f), yaw, FineClass::Person, st_.curb_height);
+      if (P(0.3f)) {  // in company
+        const float dx = U(0.5f, 1.0f), dy = U(-0.6f, 0.6f);
+        person(x + dx, y + side * dy, yaw, FineClass::Person, st_.curb_height);
+      }
     }
   }
 
