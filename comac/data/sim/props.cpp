@@ -90,11 +90,12 @@ void Props::tree(float x, float y, float z0) {
   } else {
     float zc = z0 + trunk_h + r * 0.75f;
     add_ellipsoid(s_, {x, y, zc}, {r, r, r * 0.85f}, lp, season_.bare_trees ? 0.3f : 0.18f, seed32());
-    if (P(0.5f))
+    if (P(0.5f)) {  // a second, smaller crown
       const Vec3 c2{x + U(-0.8f, 0.8f) * r, y + U(-0.8f, 0.8f) * r, zc + U(-0.3f, 0.4f) * r};  // in order
       const float k = U(0.5f, 0.75f);
       const uint32_t bumps = seed32();
       add_ellipsoid(s_, c2, Vec3(r, r, r * 0.8f) * k, lp, 0.2f, bumps);
+    }
   }
 }
 
