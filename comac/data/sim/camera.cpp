@@ -38,6 +38,23 @@ const ToneCurve& tone() {
   return t;
 }
 
+// Sensor noise (signal-dependent, times the gain) on one pixel, then 8-bit quantisation (as a PNG
+// reads back). Every draw is a hash of (frame, pixel).
+inline void finish_pixel(float* image, int64_t HW, int64_t i, const float rgb[3], float sigma, uint64_t frame_seed) {
+  const uint64_t h = hash3(frame_seed, i, kSaltPixel);
+  const uint64_t h2 = mix64(h);
+  const float luma_noise = approx_normal(h);
+  for (int ch = 0; ch < 3; ++ch) {
+    // Chroma: a triangular variate from two 10-bit uniforms of the second hash.
+    const float u1 = static_cast<float>((h2 >> (20 * ch)) & 1023) * (1.0f / 1024.0f);
+    const float u2 = static_cast<float>((h2 >> (20 * ch + 10)) & 1023) * (1.0f / 1024.0f);
+    const float chroma = (u1 + u2 - 1.0f) * 2.45f;  // unit variance
+    float v = rgb[ch];
+    v += sigma * (0.6f + 0.8f * std::sqrt(std::max(v, 0.0f))) * (0.7f * luma_noise + 0.5f * chroma);
+    image[ch * HW + i] = static_cast<float>(static_cast<int>(clamp01(v) * 255.0f + 0.5f)) / 255.0f;
+  }
+}
+
 }  // namespace
 
 void render_camera(float* image, int32_t* raw_labels, float* depth, std::vector<float>& scratch,
@@ -53,6 +70,11 @@ void render_camera(float* image, int32_t* raw_labels, float* depth, std::vector<
   const float ccx = static_cast<float>(cam.cx), ccy = static_cast<float>(cam.cy);
   const float exposure = L.exposure;
   const float diag2 = static_cast<float>(W * W + H * H) * 0.25f;
+  const float rain = cond.weather.rain;
+  const float sigma = cond.camera_noise * cond.light.gain;
+  // Without rain the noise is applied in the tile pass itself; rain's blur needs the neighbours,
+  // so then the tiles go to `disp` and one more pass blurs, adds noise and quantises. (Few
+  // parallel regions: on a busy machine each one can wait a scheduler slice for a thread.)
 
   // 4 x 4 pixel tiles: 16 coherent primary rays in one Embree packet, then one packet of
   // shadow rays towards the sun for the tile's lit surfaces (7x faster than single rays).
@@ -115,71 +137,50 @@ void render_camera(float* image, int32_t* raw_labels, float* depth, std::vector<
         }
         const float dx = static_cast<float>(c) - 0.5f * W, dy = static_cast<float>(r) - 0.5f * H;
         const float e = exposure * (1.0f - 0.22f * (dx * dx + dy * dy) / diag2);  // with vignetting
-        disp[i] = curve(rad.x * e);
-        disp[HW + i] = curve(rad.y * e);
-        disp[2 * HW + i] = curve(rad.z * e);
+        const float rgb[3] = {curve(rad.x * e), curve(rad.y * e), curve(rad.z * e)};
+        if (rain > 0) {
+          disp[i] = rgb[0], disp[HW + i] = rgb[1], disp[2 * HW + i] = rgb[2];
+        } else {
+          finish_pixel(image, HW, i, rgb, sigma, frame_seed);
+        }
       }
     }
   }
 
-  const float rain = cond.weather.rain;
-  if (rain > 0) {
-    // Blur: drops on the lens and spray soften the image (3 x 3 box, blended by rain).
-    const float a = 0.75f * rain;
-#pragma omp parallel for num_threads(comac::num_threads())
-    for (int64_t r = 0; r < H; ++r) {
+  if (rain <= 0) return;
+  // Streaks: short bright slanted lines; a fixed count for the frame, each one a hash.
+  const int64_t streaks = static_cast<int64_t>(rain * 700.0f * static_cast<float>(HW) / (480.0f * 302.0f));
+  const float bright = L.car_lights > 0 ? 0.55f : 0.85f;
+  const float slant = 0.18f;
+  for (int64_t s = 0; s < streaks; ++s) {
+    uint64_t h = hash3(frame_seed, s, kSaltStreaks);
+    float x0 = u01(h) * W, y0 = u01(h, 16) * H;
+    int len = static_cast<int>((6.0f + 14.0f * u01(mix64(h))) * H / 302.0f) + 2;
+    float alpha = (0.10f + 0.18f * u01(mix64(h), 8)) * (0.5f + 0.5f * rain);
+    for (int k = 0; k < len; ++k) {
+      int64_t rr = static_cast<int64_t>(y0) + k, cc = static_cast<int64_t>(x0 + slant * k);
+      if (rr < 0 || rr >= H || cc < 0 || cc >= W) break;
       for (int ch = 0; ch < 3; ++ch) {
-        const float* src = disp + ch * HW;
-        float* dst = image + ch * HW;
-        for (int64_t c = 0; c < W; ++c) {
-          float s = 0;
-          int n = 0;
-          for (int64_t rr = std::max<int64_t>(0, r - 1); rr <= std::min(H - 1, r + 1); ++rr)
-            for (int64_t cc = std::max<int64_t>(0, c - 1); cc <= std::min(W - 1, c + 1); ++cc, ++n) s += src[rr * W + cc];
-          dst[r * W + c] = src[r * W + c] * (1 - a) + (s / n) * a;
-        }
+        float& v = disp[ch * HW + rr * W + cc];
+        v += (bright - v) * alpha;
       }
     }
-    // Streaks: short bright slanted lines; fixed count for the frame, each one a hash.
-    const int64_t streaks = static_cast<int64_t>(rain * 700.0f * static_cast<float>(HW) / (480.0f * 302.0f));
-    const float bright = L.car_lights > 0 ? 0.55f : 0.85f;
-    const float slant = 0.18f;
-    for (int64_t s = 0; s < streaks; ++s) {
-      uint64_t h = hash3(frame_seed, s, kSaltStreaks);
-      float x0 = u01(h) * W, y0 = u01(h, 16) * H;
-      int len = static_cast<int>((6.0f + 14.0f * u01(mix64(h))) * H / 302.0f) + 2;
-      float alpha = (0.10f + 0.18f * u01(mix64(h), 8)) * (0.5f + 0.5f * rain);
-      for (int k = 0; k < len; ++k) {
-        int64_t rr = static_cast<int64_t>(y0) + k, cc = static_cast<int64_t>(x0 + slant * k);
-        if (rr < 0 || rr >= H || cc < 0 || cc >= W) break;
-        for (int ch = 0; ch < 3; ++ch) {
-          float& v = image[ch * HW + rr * W + cc];
-          v += (bright - v) * alpha;
-        }
-      }
-    }
-  } else {
-    std::copy(disp, disp + 3 * HW, image);
   }
-
-  // Sensor noise (signal-dependent, times the gain), then 8-bit quantisation.
-  const float sigma = cond.camera_noise * cond.light.gain;
+  // Blur: drops on the lens and spray soften the image (3 x 3 box, blended by rain), then noise.
+  const float a = 0.75f * rain;
 #pragma omp parallel for num_threads(comac::num_threads())
   for (int64_t r = 0; r < H; ++r) {
     for (int64_t c = 0; c < W; ++c) {
-      const int64_t i = r * W + c;
-      const uint64_t h = hash3(frame_seed, i, kSaltPixel);
-      const uint64_t h2 = mix64(h);
-      const float luma_noise = approx_normal(h);
+      float rgb[3];
       for (int ch = 0; ch < 3; ++ch) {
-        float& v = image[ch * HW + i];
-        // Chroma: a triangular variate from two 10-bit uniforms of the second hash.
-        const float u1 = static_cast<float>((h2 >> (20 * ch)) & 1023) * (1.0f / 1024.0f);
-        const float u2 = static_cast<float>((h2 >> (20 * ch + 10)) & 1023) * (1.0f / 1024.0f);
-        const float chroma = (u1 + u2 - 1.0f) * 2.45f;  // unit variance
-        v += sigma * (0.6f + 0.8f * std::sqrt(std::max(v, 0.0f))) * (0.7f * luma_noise + 0.5f * chroma);
-        v = static_cast<float>(static_cast<int>(clamp01(v) * 255.0f + 0.5f)) / 255.0f;  // as a PNG reads back
+        const float* src = disp + ch * HW;
+        float sum = 0;
+        int n = 0;
+        for (int64_t rr = std::max<int64_t>(0, r - 1); rr <= std::min(H - 1, r + 1); ++rr)
+          for (int64_t cc = std::max<int64_t>(0, c - 1); cc <= std::min(W - 1, c + 1); ++cc, ++n) sum += src[rr * W + cc];
+        rgb[ch] = src[r * W + c] * (1 - a) + (sum / n) * a;
       }
+      finish_pixel(image, HW, r * W + c, rgb, sigma, frame_seed);
     }
   }
 }
