@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "comac/data/sim/simulator.h"
@@ -64,6 +65,7 @@ TEST(Simulator, SameSeedSameBytesAnyThreadCount) {
 TEST(Simulator, FrameHasTheSharedShapesAndRanges) {
   SequenceSpec spec = spec_of("sim-kitti", "train-03");
   spec.frames = 1;
+  spec.camera = "kitti";  // the 480 x 302 crop geometry, at a quarter of the size
   SequenceSimulator sim(spec, 120, 76, s2s_classes());
   Frame f;
   sim.render(0, f);
@@ -96,6 +98,7 @@ TEST(Simulator, FrameHasTheSharedShapesAndRanges) {
 TEST(Simulator, LidarLabelIsTheClassOfTheSurfaceHitByBruteForce) {
   SequenceSpec spec = spec_of("sim-kitti", "train-01");  // clear day: every return is a surface
   spec.frames = 1;
+  spec.camera = "kitti";
   SequenceSimulator sim(spec, 120, 76, s2s_classes());
   Frame f;
   sim.render(0, f);
@@ -151,7 +154,7 @@ TEST(Simulator, ProjectionAgreesWithTheCameraLabelImage) {
   for (const char* name : {"train-02", "val-01"}) {
     SequenceSpec spec = spec_of("sim-kitti", name, name[0] == 't' ? "train" : "val");
     spec.frames = 1;
-    SequenceSimulator sim(spec, 240, 151, s2s_classes());
+    SequenceSimulator sim(spec, 620, 188, s2s_classes());  // sim-kitti's own size
     Frame f;
     sim.render(0, f);
     const kitti::Mat44& T = sim.calib().velo_to_cam;
@@ -174,6 +177,8 @@ TEST(Simulator, ProjectionAgreesWithTheCameraLabelImage) {
       ++eligible;
       agree += f.label_image[r * W + c] == f.labels[i];
     }
+    std::printf("  %s: %lld of %lld points eligible, %.2f %% agree\n", name, static_cast<long long>(eligible),
+                static_cast<long long>(n), 100.0 * agree / std::max<int64_t>(eligible, 1));
     EXPECT_GT(eligible, n / 2) << name << ": most points are visible and not at an edge";
     EXPECT_GE(static_cast<double>(agree), 0.95 * eligible) << name << ": " << agree << " of " << eligible;
   }
@@ -215,6 +220,7 @@ TEST(Simulator, WarmFrameLoopDoesNotAllocate) {
 TEST(Simulator, LidarOverridesShapeTheSweep) {
   SequenceSpec spec = spec_of("sim-kitti", "train-04");
   spec.frames = 1;
+  spec.camera = "kitti";
   spec.lidar_beams = 8;
   spec.lidar_top = -2;
   spec.lidar_bottom = -16;
