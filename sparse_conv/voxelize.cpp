@@ -22,11 +22,14 @@ void voxelize(Voxelization& out, CoordHashTable& table, const float* points, int
   for (int a = 0; a < 3; ++a)
     COMAC_CHECK(std::isfinite(opt.offset[a]), "voxelize: offset[", a, "] = ", opt.offset[a], " is not finite");
 
-  float lo[3] = {0, 0, 0};
+  // In double: a float times a float is exact there, so the minimum point lands on 0 exactly
+  // whether or not the compiler fuses the multiply and the subtraction (GCC does by default).
+  const double scale = opt.scale;
+  double lo[3] = {0, 0, 0};
   if (opt.shift_to_min && n > 0) {
     lo[0] = lo[1] = lo[2] = INFINITY;
     for (int64_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], points[i * stride + a] * opt.scale);
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], points[i * stride + a] * scale);
   }
   for (int a = 0; a < 3; ++a) out.shift[a] = lo[a];
 
@@ -47,9 +50,8 @@ void voxelize(Voxelization& out, CoordHashTable& table, const float* points, int
     bool inside = true;
     for (int a = 0; a < 3; ++a) {
       COMAC_CHECK(std::isfinite(p[a]), "voxelize: point ", i, " has a non-finite coordinate ", "xyz"[a], " = ", p[a]);
-      // xMUDA's order of float operations: p * scale, - min, + offset, then the integer cast.
-      const float v = p[a] * opt.scale - lo[a] + opt.offset[a];
-      const double f = std::floor(static_cast<double>(v));
+      // xMUDA's order: p * scale, - min, + offset, then the integer cast (a floor, as >= 0).
+      const double f = std::floor(p[a] * scale - lo[a] + opt.offset[a]);
       if (!(f >= 0.0 && f < fs)) {
         inside = false;
         COMAC_CHECK(opt.out_of_extent != OutOfExtent::Error, "voxelize: point ", i, " (", p[0], ", ", p[1], ", ",

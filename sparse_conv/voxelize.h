@@ -1,6 +1,6 @@
 // Voxelization as xMUDA does it, and the input / output layers' kernels.
 //
-// voxelize: c = floor(p * scale - shift + offset) per axis, where shift is the per-axis
+// voxelize: c = floor(p * scale - shift + offset) per axis (in double), where shift is the per-axis
 // minimum of p * scale over the cloud (shift_to_min, xMUDA's "points -= points.min(0)") or 0,
 // and offset an extra translation (xMUDA's random one in training). A point is kept when
 // 0 <= c < full_scale on every axis (xMUDA's receptive field). Policy for the others: with
@@ -42,7 +42,7 @@ struct Voxelization {
   IntTensor voxel_start;   // [V + 1]
   IntTensor voxel_points;  // [kept]: points of voxel v at [voxel_start[v], voxel_start[v+1])
   int64_t num_points = 0, num_voxels = 0, out_of_extent = 0;
-  float shift[3] = {0, 0, 0};
+  double shift[3] = {0, 0, 0};  // the per-axis minimum subtracted (voxel units)
 };
 
 // points: n rows of `stride` floats, x y z first. `table` is scratch, left holding
