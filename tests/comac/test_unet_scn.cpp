@@ -1,0 +1,158 @@
+#include <gtest/gtest.h>
+
+#include "autograd/ops/basic.h"
+#include "autograd/optim/optimizer.h"
+#include "autograd/tape.h"
+#include "comac/models/unet_scn.h"
+#include "tensor/threads.h"
+#include "tests/support/test_support.h"
+
+using namespace comac;
+using namespace comac::ag;
+using comac::models::UNetSCN;
+using comac::models::UNetSCNConfig;
+
+namespace {
+// A LiDAR-like toy cloud: a ground plane and a box, ~2 m across at 5 cm voxels.
+Tensor toy_cloud(Rng& rng, int64_t n) {
+  Tensor p = Tensor::empty({n, 3});
+  for (int64_t i = 0; i < n; ++i) {
+    const bool box = i % 3 == 0;
+    p[i * 3 + 0] = rng.uniform(0.0f, box ? 0.6f : 2.0f);
+    p[i * 3 + 1] = rng.uniform(0.0f, box ? 0.6f : 2.0f);
+    p[i * 3 + 2] = box ? rng.uniform(0.0f, 0.6f) : rng.uniform(0.0f, 0.04f);
+  }
+  return p;
+}
+
+UNetSCNConfig small_config() {
+  UNetSCNConfig c;
+  c.m = 4;
+  c.levels = 4;
+  return c;
+}
+
+// Forward + backward of sum(features * R); returns features and every parameter gradient.
+std::vector<Tensor> run(UNetSCN& net, const Tensor& pts, uint64_t seed = 9) {
+  net.zero_grad();
+  Var f = net.forward(pts);
+  Rng rng(seed);
+  Tensor r = test::random_tensor(f.shape(), rng);
+  tape().backward(sum(mul(f, Var(r))));
+  std::vector<Tensor> out{f.value().clone()};
+  for (auto& np : net.named_parameters()) out.push_back(np.param->grad().clone());
+  return out;
+}
+}  // namespace
+
+TEST(UNetSCN, ShapesParametersAndStructure) {
+  Rng rng(1);
+  UNetSCNConfig c;  // xMUDA: m 16, 7 levels
+  c.num_classes = 10;
+  UNetSCN net(c, rng);
+  // Count by hand: input conv, then per level a: pre block BN(a) + SubM a->a; unless last,
+  // BN(a), Conv a->b, BN(b), Deconv b->a, post block BN(2a) + SubM 2a->a; output BN; head.
+  int64_t expect = 27 * 1 * 16;
+  for (int l = 0; l < 7; ++l) {
+    const int64_t a = 16 * (l + 1), b = a + 16;
+    expect += 2 * a + 27 * a * a;
+    if (l < 6) expect += 2 * a + 8 * a * b + 2 * b + 8 * b * a + 4 * a + 27 * 2 * a * a;
+  }
+  expect += 2 * 16 + 16 * 10 + 10;
+  EXPECT_EQ(net.num_parameters(), expect);
+  Tensor pts = toy_cloud(rng, 3000);
+  Var f = net.forward(pts);
+  EXPECT_EQ(f.shape(), (Shape{3000, 16}));
+  EXPECT_EQ(net.head(f).shape(), (Shape{3000, 10}));
+  for (int l = 0; l < 7; ++l) EXPECT_EQ(net.maps().builds(l).subm, 1) << "level " << l;
+  tape().reset();
+}
+
+TEST(UNetSCN, OneAndTwoThreadsAgreeAndRerunsAreBitwise) {
+  Rng rng(2);
+  UNetSCN net(small_config(), rng);
+  Tensor pts = toy_cloud(rng, 2500);
+  set_num_threads(1);
+  auto one = run(net, pts);
+  set_num_threads(2);
+  auto two = run(net, pts), again = run(net, pts);
+  ASSERT_EQ(one.size(), two.size());
+  for (size_t i = 0; i < one.size(); ++i) {
+    EXPECT_TRUE(test::bitwise_equal(two[i], again[i])) << "tensor " << i << " differs between two runs";
+    EXPECT_LE(test::max_scaled_error(one[i], two[i], 1e-6, 1e-5), 1.0) << "tensor " << i << ": 1 vs 2 threads";
+  }
+}
+
+TEST(UNetSCN, PermutedPointsGivePermutedFeaturesBitForBit) {
+  Rng rng(3);
+  UNetSCN net(small_config(), rng);
+  net.set_norm_mode(NormMode::BatchStats);  // running statistics stay put between the two runs
+  const int64_t n = 2000;
+  Tensor pts = toy_cloud(rng, n), perm_pts = Tensor::empty({n, 3});
+  std::vector<int64_t> perm(static_cast<size_t>(n));
+  for (int64_t i = 0; i < n; ++i) perm[static_cast<size_t>(i)] = i;
+  for (int64_t i = n - 1; i > 0; --i) std::swap(perm[static_cast<size_t>(i)], perm[rng.below(static_cast<uint64_t>(i + 1))]);
+  for (int64_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) perm_pts[i * 3 + a] = pts[perm[static_cast<size_t>(i)] * 3 + a];
+  NoGradGuard ng;
+  Tensor a = net.forward(pts).value().clone(), b = net.forward(perm_pts).value().clone();
+  const int64_t C = a.size(1);
+  for (int64_t i = 0; i < n; ++i)
+    ASSERT_EQ(std::memcmp(b.data() + i * C, a.data() + perm[static_cast<size_t>(i)] * C, sizeof(float) * C), 0)
+        << "point " << i;
+}
+
+TEST(UNetSCN, WarmFrameLoopAllocatesNothing) {
+  Rng rng(4);
+  UNetSCN net(small_config(), rng);
+  Adam opt(net.parameters());
+  Tensor frames[2] = {toy_cloud(rng, 2500), toy_cloud(rng, 2400)};
+  auto step = [&](const Tensor& pts) {
+    opt.zero_grad();
+    Var f = net.forward(pts);
+    tape().backward(mean(mul(f, f)));
+    opt.step();
+  };
+  for (int warm = 0; warm < 3; ++warm) step(frames[warm % 2]);
+  const uint64_t news = test::operator_new_calls();
+  const uint64_t os = StoragePool::global().stats().os_allocations;
+  step(frames[1]);
+  step(frames[0]);
+  EXPECT_EQ(test::operator_new_calls() - news, 0u) << "operator new in a warm frame";
+  EXPECT_EQ(StoragePool::global().stats().os_allocations - os, 0u) << "pool blocks taken from the system";
+}
+
+TEST(UNetSCN, TrainingStepsLowerALoss) {
+  Rng rng(5);
+  UNetSCNConfig c = small_config();
+  c.num_classes = 2;
+  UNetSCN net(c, rng);
+  Adam opt(net.parameters(), {.lr = 1e-2f});
+  Tensor pts = toy_cloud(rng, 1500);
+  Tensor target = Tensor::empty({1500, 2});  // regress "is on the box" from geometry alone
+  for (int64_t i = 0; i < 1500; ++i) target[i * 2] = pts[i * 3 + 2] > 0.05f ? 1.0f : 0.0f, target[i * 2 + 1] = 0.5f;
+  double first = 0, last = 0;
+  for (int it = 0; it < 15; ++it) {
+    opt.zero_grad();
+    Var d = sub(net.head(net.forward(pts)), Var(target));
+    Var loss = mean(mul(d, d));
+    if (it == 0) first = loss.value()[0];
+    last = loss.value()[0];
+    tape().backward(loss);
+    opt.step();
+  }
+  EXPECT_LT(last, 0.5 * first);
+}
+
+TEST(UNetSCN, EmptyOrOutOfExtentCloudsAreClearErrors) {
+  Rng rng(6);
+  UNetSCN net(small_config(), rng);
+  EXPECT_THROW(net.forward(Tensor::empty({0, 3})), Error);
+  EXPECT_THROW(net.forward(Tensor::empty({5, 2})), Error);
+  Tensor far = toy_cloud(rng, 100);
+  far[0] = 1000.0f;  // 20,000 voxels from the others: dropped and counted
+  Var f = net.forward(far);
+  EXPECT_EQ(net.voxelization().out_of_extent, 1);
+  for (int64_t c = 0; c < f.size(1); ++c) EXPECT_EQ(f.value()[c], 0.0f);
+  tape().reset();
+}
