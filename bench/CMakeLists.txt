@@ -9,3 +9,11 @@ endfunction()
 comac_add_bench(kernels comac_kernels)
 comac_add_bench(sparse_conv comac_autograd)
 comac_add_bench(comac comac_lib)
+
+# The sparse benchmarks read ../shared/data; the hash-table comparison links absl and tsl here only.
+find_package(absl REQUIRED)
+find_package(tsl-robin-map REQUIRED)
+target_link_libraries(bench_sparse_conv PRIVATE absl::flat_hash_map absl::hash tsl::robin_map)
+foreach(b bench_sparse_conv bench_comac)
+  target_compile_definitions(${b} PRIVATE COMAC_SHARED_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+endforeach()

@@ -13,7 +13,7 @@ namespace {
 constexpr int64_t kRowChunk = 512;  // rows per partial sum in the [N, C] layout
 
 // Per-channel sums of f(x, dy) pairs over the whole tensor, into s1[C], s2[C] (double).
-// A(i) yields the pair to add for flat element i of channel c. Chunking is fixed by the
+// pair(i, c) yields the pair to add for flat element i, of channel c. Chunking is fixed by the
 // shape, never by the thread count.
 template <class Pair>
 void channel_sums(double* s1, double* s2, const BnDims& d, Pair pair) {
@@ -30,7 +30,7 @@ void channel_sums(double* s1, double* s2, const BnDims& d, Pair pair) {
       const int64_t r1 = std::min(d.outer, (ch + 1) * kRowChunk);
       for (int64_t r = ch * kRowChunk; r < r1; ++r)
         for (int64_t c = 0; c < C; ++c) {
-          auto [a, b] = pair(r * C + c);
+          auto [a, b] = pair(r * C + c, c);
           p1[c] += a;
           p2[c] += b;
         }
@@ -48,9 +48,9 @@ void channel_sums(double* s1, double* s2, const BnDims& d, Pair pair) {
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
     for (int64_t pl = 0; pl < planes; ++pl) {
       double a1 = 0.0, a2 = 0.0;
-      const int64_t base = pl * d.inner;
+      const int64_t base = pl * d.inner, c = pl % C;
       for (int64_t i = 0; i < d.inner; ++i) {
-        auto [a, b] = pair(base + i);
+        auto [a, b] = pair(base + i, c);
         a1 += a;
         a2 += b;
       }
@@ -66,7 +66,6 @@ void channel_sums(double* s1, double* s2, const BnDims& d, Pair pair) {
   }
 }
 
-inline int64_t channel_of(int64_t i, const BnDims& d) { return (i / d.inner) % d.channels; }
 }  // namespace
 
 void batch_norm_stats(float* mean, float* var, const float* x, const BnDims& d) {
@@ -79,7 +78,7 @@ void batch_norm_stats(float* mean, float* var, const float* x, const BnDims& d) 
   Arena::Scope scope(arena);
   double* s1 = arena.alloc<double>(C);
   double* s2 = arena.alloc<double>(C);
-  channel_sums(s1, s2, d, [x](int64_t i) {
+  channel_sums(s1, s2, d, [x](int64_t i, int64_t) {
     double v = x[i];
     return std::pair<double, double>(v, v * v);
   });
@@ -122,8 +121,7 @@ void batch_norm_backward(float* dx, float* dgamma, float* dbeta, const float* dy
   Arena::Scope scope(arena);
   double* sdy = arena.alloc<double>(C);
   double* sdyx = arena.alloc<double>(C);  // sum dy * xhat
-  channel_sums(sdy, sdyx, d, [&](int64_t i) {
-    int64_t c = channel_of(i, d);
+  channel_sums(sdy, sdyx, d, [&](int64_t i, int64_t c) {
     double xh = (static_cast<double>(x[i]) - mean[c]) * invstd[c];
     return std::pair<double, double>(dy[i], dy[i] * xh);
   });
@@ -140,14 +138,24 @@ void batch_norm_backward(float* dx, float* dgamma, float* dbeta, const float* dy
       a[c] = batch_stats ? static_cast<float>(sdy[c] / M) : 0.0f;
       b[c] = batch_stats ? static_cast<float>(sdyx[c] / M) : 0.0f;
     }
-    const int64_t total = d.outer * C * d.inner;
+    // Channel by loop position, never by a division per element: rows [N, C] run row by row,
+    // NCHW plane by plane.
+    if (d.inner == 1) {
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
-    for (int64_t blk = 0; blk < (total + 4095) / 4096; ++blk) {
-      const int64_t i1 = std::min(total, (blk + 1) * 4096);
-      for (int64_t i = blk * 4096; i < i1; ++i) {
-        const int64_t c = channel_of(i, d);
-        const float xh = (x[i] - mean[c]) * invstd[c];
-        dx[i] += k[c] * (dy[i] - a[c] - xh * b[c]);
+      for (int64_t r = 0; r < d.outer; ++r)
+        for (int64_t c = 0; c < C; ++c) {
+          const int64_t i = r * C + c;
+          const float xh = (x[i] - mean[c]) * invstd[c];
+          dx[i] += k[c] * (dy[i] - a[c] - xh * b[c]);
+        }
+    } else {
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+      for (int64_t pl = 0; pl < d.outer * C; ++pl) {
+        const int64_t c = pl % C;
+        for (int64_t i = pl * d.inner; i < (pl + 1) * d.inner; ++i) {
+          const float xh = (x[i] - mean[c]) * invstd[c];
+          dx[i] += k[c] * (dy[i] - a[c] - xh * b[c]);
+        }
       }
     }
   }

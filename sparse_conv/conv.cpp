@@ -79,12 +79,10 @@ void conv_tiled(float* out, const float* in, const float* w, const RuleView& v, 
   for (int64_t t = 0; t < tiles; ++t) {
     const int64_t r0 = t * tile, r1 = std::min(n_out, r0 + tile), rows = r1 - r0;
     float* o = out + r0 * co;
-    if (v.identity_weight >= 0 && ci > 0) {
+    if (!accumulate) std::fill(o, o + rows * co, 0.0f);
+    if (v.identity_weight >= 0 && ci > 0)
       k::gemm(o, in + r0 * ci, w + v.identity_weight * wsize,
-              {.M = rows, .N = co, .K = ci, .trans_b = trans_w, .beta = accumulate ? 1.0f : 0.0f});
-    } else if (!accumulate) {
-      std::fill(o, o + rows * co, 0.0f);
-    }
+              {.M = rows, .N = co, .K = ci, .trans_b = trans_w, .beta = 1.0f});
     if (ci == 0) continue;
     Arena& arena = thread_arena();
     Arena::Scope scope(arena);
@@ -102,7 +100,9 @@ void conv_tiled(float* out, const float* in, const float* w, const RuleView& v, 
         float* dst = g + p * ci;
         for (int64_t c = 0; c < ci; ++c) dst[c] = s[c];
       }
-      k::gemm(y, g, w + en.weight * wsize, {.M = m, .N = co, .K = ci, .trans_b = trans_w});
+      // beta = 1 on a zeroed buffer: Eigen's beta = 0 path zeroes a strided map row by row.
+      std::fill(y, y + m * co, 0.0f);
+      k::gemm(y, g, w + en.weight * wsize, {.M = m, .N = co, .K = ci, .trans_b = trans_w, .beta = 1.0f});
       for (int64_t p = 0; p < m; ++p) {
         float* dst = o + (static_cast<int64_t>(lo[p]) - r0) * co;
         const float* s = y + p * co;
@@ -116,18 +116,19 @@ constexpr int64_t kWeightChunk = 2048;  // pairs per GEMM of the weight gradient
 
 }  // namespace
 
-int64_t conv_tile_rows(int64_t n_out, int64_t cin, int64_t cout) {
+int64_t conv_tile_rows(int64_t n_out, int64_t pairs, int64_t cin, int64_t cout) {
   // The tile's output, gather and product buffers within ~192 KiB (L2), at least 64 rows.
   const int64_t per_row = (std::max(cin, cout) + 2 * cout) * 4;
   int64_t t = std::max<int64_t>(64, 196608 / std::max<int64_t>(per_row, 1));
   (void)n_out;
+  (void)pairs;
   return t;
 }
 
 void sparse_conv_forward(float* out, const float* in, const float* w, const RuleView& v, const ConvDims& d,
                          const ConvTuning& t) {
   check_view(v, d, "sparse_conv_forward");
-  const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(v.n_out, d.cin, d.cout);
+  const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(v.n_out, v.pairs(), d.cin, d.cout);
   conv_tiled(out, in, w, v, d.cin, d.cout, false, false, tile);
 }
 
@@ -135,7 +136,7 @@ void sparse_conv_backward_input(float* din, const float* dout, const float* w, c
                                 const ConvTuning& t) {
   check_view(v, d, "sparse_conv_backward_input");
   const RuleView s = v.swapped();
-  const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(s.n_out, d.cout, d.cin);
+  const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(s.n_out, s.pairs(), d.cout, d.cin);
   conv_tiled(din, dout, w, s, d.cout, d.cin, true, true, tile);
 }
 

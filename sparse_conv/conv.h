@@ -50,7 +50,7 @@ struct ConvDims {
 struct ConvTuning {
   int64_t tile_rows = 0;
 };
-int64_t conv_tile_rows(int64_t n_out, int64_t cin, int64_t cout);
+int64_t conv_tile_rows(int64_t n_out, int64_t pairs, int64_t cin, int64_t cout);
 
 // out [n_out, cout] = sum over offsets (overwritten); in [n_in, cin]; w [volume, cin, cout].
 void sparse_conv_forward(float* out, const float* in, const float* w, const RuleView& v, const ConvDims& d,

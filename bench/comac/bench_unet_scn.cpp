@@ -1,0 +1,87 @@
+// xMUDA's UNetSCN (m = 16, 7 levels) on a frame's points: voxelization, every kernel map and
+// the forward each iteration (the frame is new every time: nothing is cached across
+// iterations), and a training step (forward + backward + Adam). Args: frame, threads.
+#include <benchmark/benchmark.h>
+
+#include "autograd/ops/basic.h"
+#include "autograd/optim/optimizer.h"
+#include "autograd/tape.h"
+#include "bench/common/bench_frames.h"
+#include "comac/models/unet_scn.h"
+#include "tensor/threads.h"
+
+using namespace comac;
+
+namespace {
+double unet_flops(models::UNetSCN& net) {
+  // 2 * pairs * Cin * Cout summed over the convs of one forward.
+  sparse::MapCache& maps = net.maps();
+  const int64_t m = net.config().m;
+  double f = 2.0 * maps.subm(0).rulebook_pairs() * 1 * m;
+  for (int l = 0; l < net.config().levels; ++l) {
+    const double a = m * (l + 1), b = a + m, p = static_cast<double>(maps.subm(l).rulebook_pairs());
+    f += 2.0 * p * a * a;
+    if (l + 1 < net.config().levels) {
+      const double d = static_cast<double>(maps.down(l).num_in);
+      f += 2.0 * d * a * b * 2 + 2.0 * p * 2 * a * a;
+    }
+  }
+  return f;
+}
+
+void setup(benchmark::State& state, const bench::BenchFrame& f) {
+  set_num_threads(static_cast<int>(state.range(1)));
+  state.SetLabel(f.name);
+}
+
+void counters(benchmark::State& state, models::UNetSCN& net, double passes) {
+  state.counters["FLOP/s"] =
+      benchmark::Counter(passes * unet_flops(net), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["points"] = static_cast<double>(net.voxelization().num_points);
+  state.counters["voxels"] = static_cast<double>(net.voxelization().num_voxels);
+  state.counters["nbr_per_voxel"] =
+      static_cast<double>(net.maps().subm(0).rulebook_pairs()) / net.voxelization().num_voxels;
+}
+}  // namespace
+
+static void BM_UNetSCNForward(benchmark::State& state) {
+  const bench::BenchFrame& f = bench::bench_frame(state.range(0));
+  Rng rng(1);
+  models::UNetSCNConfig cfg;
+  cfg.voxelize.shift_to_min = f.shift_to_min;
+  models::UNetSCN net(cfg, rng);
+  setup(state, f);
+  for (int warm = 0; warm < 2; ++warm) {  // pool blocks, tables, arenas
+    ag::NoGradGuard g;
+    net.forward(f.points);
+  }
+  for (auto _ : state) {
+    ag::NoGradGuard g;
+    ag::Var out = net.forward(f.points);
+    benchmark::DoNotOptimize(out.value().data());
+  }
+  counters(state, net, 1.0);
+}
+BENCHMARK(BM_UNetSCNForward)->ArgNames({"frame", "threads"})->ArgsProduct({{0, 1, 2}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Forward with the tape, backward of a scalar loss on the features, one Adam step.
+static void BM_UNetSCNTrainStep(benchmark::State& state) {
+  const bench::BenchFrame& f = bench::bench_frame(state.range(0));
+  Rng rng(1);
+  models::UNetSCNConfig cfg;
+  cfg.voxelize.shift_to_min = f.shift_to_min;
+  models::UNetSCN net(cfg, rng);
+  ag::Adam opt(net.parameters());
+  setup(state, f);
+  auto step = [&] {
+    opt.zero_grad();
+    ag::Var out = net.forward(f.points);
+    ag::tape().backward(ag::mean(out));
+    opt.step();
+  };
+  for (int warm = 0; warm < 2; ++warm) step();  // gradients, Adam moments, pool blocks
+  for (auto _ : state) step();
+  counters(state, net, 3.0);
+  state.counters["parameters"] = static_cast<double>(net.num_parameters());
+}
+BENCHMARK(BM_UNetSCNTrainStep)->ArgNames({"frame", "threads"})->ArgsProduct({{0, 1, 2}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
