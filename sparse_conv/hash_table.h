@@ -19,6 +19,7 @@ class CoordHashTable {
  public:
   static constexpr uint64_t kEmpty = ~uint64_t{0};
   static constexpr int64_t kMaxCapacity = int64_t{1} << 31;
+  static constexpr int64_t kBatch = 64;  // keys per round of find_batch
 
   explicit CoordHashTable(int64_t expected_keys = 0);
 
@@ -38,6 +39,31 @@ class CoordHashTable {
       if (s == kEmpty) return -1;  // tested first, so looking up ~0 itself finds nothing
       if (s == key) return vals_.data()[i];
       i = (i + 1) & mask_;
+    }
+  }
+  // Looks up n keys at once into out[0..n) (-1 when absent). The first probes are issued
+  // together with no branch on their outcome, so their cache misses overlap; only the few
+  // keys whose home slot holds another key walk on.
+  void find_batch(const uint64_t* keys, int32_t* out, int64_t n) const {
+    for (; n > kBatch; n -= kBatch, keys += kBatch, out += kBatch) find_batch(keys, out, kBatch);
+    constexpr int32_t kWalk = -2;
+    const uint64_t* k = keys_.data();
+    const int32_t* v = vals_.data();
+    uint64_t slot[kBatch];
+    for (int64_t i = 0; i < n; ++i) slot[i] = slot_of(keys[i]);
+    for (int64_t i = 0; i < n; ++i) {
+      const uint64_t s = k[slot[i]];
+      const int32_t val = v[slot[i]];
+      out[i] = s == keys[i] ? val : (s == kEmpty ? -1 : kWalk);
+    }
+    for (int64_t i = 0; i < n; ++i) {
+      if (out[i] != kWalk) continue;
+      uint64_t j = slot[i];
+      while (true) {
+        j = (j + 1) & mask_;
+        if (k[j] == kEmpty) { out[i] = -1; break; }
+        if (k[j] == keys[i]) { out[i] = v[j]; break; }
+      }
     }
   }
   // The key's slot, or -1 when absent.

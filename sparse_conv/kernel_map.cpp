@@ -62,20 +62,20 @@ void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHa
       const bool interior = p.x > kCoordMin && p.x < kCoordMax && p.y > kCoordMin && p.y < kCoordMax &&
                             p.z > kCoordMin && p.z < kCoordMax;
       int32_t* out = nb + i * H;
-      for (int h = 0; h < H; ++h) {
-        int32_t j;
-        if (interior) {
-          j = table.find(key + static_cast<uint64_t>(delta[h]));
-        } else {
+      if (interior) {
+        uint64_t q[H];
+        for (int h = 0; h < H; ++h) q[h] = key + static_cast<uint64_t>(delta[h]);
+        table.find_batch(q, out, H);
+      } else {
+        for (int h = 0; h < H; ++h) {
           const int64_t x = int64_t{p.x} + subm_dx(h), y = int64_t{p.y} + subm_dy(h), z = int64_t{p.z} + subm_dz(h);
-          j = coord_in_range(x) && coord_in_range(y) && coord_in_range(z)
-                  ? table.find(pack_key_unchecked(p.b, static_cast<int32_t>(x), static_cast<int32_t>(y),
-                                                  static_cast<int32_t>(z)))
-                  : -1;  // beyond the packing limits: no site there, never a wrapped one
+          out[h] = coord_in_range(x) && coord_in_range(y) && coord_in_range(z)
+                       ? table.find(pack_key_unchecked(p.b, static_cast<int32_t>(x), static_cast<int32_t>(y),
+                                                       static_cast<int32_t>(z)))
+                       : -1;  // beyond the packing limits: no site there, never a wrapped one
         }
-        out[h] = j;
-        cnt[h] += j >= 0;
       }
+      for (int h = 0; h < H; ++h) cnt[h] += out[h] >= 0;
     }
     for (int h = 0; h < H; ++h) counts[c * H + h] = cnt[h];
   }

@@ -108,6 +108,21 @@ TEST(HashTable, MatchesUnorderedMapUnderRandomInsertsAndLookups) {
   EXPECT_LE(2 * t.size(), t.capacity()) << "load stays at most 1/2";
   EXPECT_EQ(t.capacity() & (t.capacity() - 1), 0) << "power-of-two capacity";
   for (auto& [k, v] : ref) ASSERT_EQ(t.find(k), v);
+  // The batched lookup agrees with the map on present and absent keys, over batch edges.
+  for (int64_t n : {1, 13, 63, 64, 65, 200}) {
+    std::vector<uint64_t> q(static_cast<size_t>(n));
+    std::vector<int32_t> got(static_cast<size_t>(n));
+    auto it = ref.begin();
+    for (auto& k : q) {
+      if (rng.below(2) && it != ref.end()) k = (it++)->first;
+      else k = rng.next_u64() >> 1;
+    }
+    t.find_batch(q.data(), got.data(), n);
+    for (int64_t i = 0; i < n; ++i) {
+      auto f = ref.find(q[static_cast<size_t>(i)]);
+      ASSERT_EQ(got[static_cast<size_t>(i)], f == ref.end() ? -1 : f->second) << "batch of " << n << ", key " << i;
+    }
+  }
 }
 
 TEST(HashTable, NeverMergesKeysThatShareHashBits) {
