@@ -1,0 +1,146 @@
+#include "comac/eval/segment_eval.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "tensor/error.h"
+
+namespace comac::eval {
+
+IntTensor argmax_rows(const Tensor& x) {
+  check_ndim(x, 2, "argmax_rows");
+  const int64_t n = x.size(0), C = x.size(1);
+  IntTensor out = IntTensor::empty({n});
+  for (int64_t i = 0; i < n; ++i) {
+    const float* r = x.data() + i * C;
+    int64_t a = 0;
+    for (int64_t c = 1; c < C; ++c)
+      if (r[c] > r[a]) a = c;
+    out[i] = static_cast<int32_t>(a);
+  }
+  return out;
+}
+
+Tensor softmax_rows(const Tensor& logits) {
+  check_ndim(logits, 2, "softmax_rows");
+  const int64_t n = logits.size(0), C = logits.size(1);
+  Tensor p = Tensor::empty({n, C});
+  for (int64_t i = 0; i < n; ++i) {
+    const float* r = logits.data() + i * C;
+    float* q = p.data() + i * C;
+    float m = r[0];
+    for (int64_t c = 1; c < C; ++c) m = std::fmax(m, r[c]);
+    double s = 0.0;
+    for (int64_t c = 0; c < C; ++c) s += (q[c] = std::exp(r[c] - m));
+    for (int64_t c = 0; c < C; ++c) q[c] = static_cast<float>(q[c] / s);
+  }
+  return p;
+}
+
+void score_frame(ModalityScores& s, const Tensor& prob2d, const Tensor& prob3d, const IntTensor& labels) {
+  const int64_t n = labels.numel();
+  if (n == 0) return;
+  if (prob2d.defined()) {
+    check_shape(prob2d, {n, prob2d.size(1)}, "score_frame 2D probabilities");
+    s.c2d.add(argmax_rows(prob2d).data(), labels.data(), n);
+  }
+  if (prob3d.defined()) {
+    check_shape(prob3d, {n, prob3d.size(1)}, "score_frame 3D probabilities");
+    s.c3d.add(argmax_rows(prob3d).data(), labels.data(), n);
+  }
+  Tensor xm;
+  if (prob2d.defined() && prob3d.defined()) {
+    xm = Tensor::empty(prob2d.shape());
+    for (int64_t i = 0; i < xm.numel(); ++i) xm[i] = 0.5f * (prob2d[i] + prob3d[i]);
+  } else {
+    xm = prob2d.defined() ? prob2d : prob3d;
+  }
+  if (xm.defined()) s.cxm.add(argmax_rows(xm).data(), labels.data(), n);
+}
+
+namespace {
+std::string pct(double v) {
+  char b[16];
+  std::snprintf(b, sizeof b, "%.1f", 100.0 * v);
+  return b;
+}
+}  // namespace
+
+std::string miou_table_markdown(const std::vector<SequenceScores>& seqs, bool with_2d_3d) {
+  std::string t = "| |";
+  for (auto& s : seqs) t += " " + s.name + " |";
+  t += " Avg |\n|---|";
+  for (size_t i = 0; i <= seqs.size(); ++i) t += "---|";
+  t += "\n";
+  auto row = [&](const char* name, auto get) {
+    std::string r = std::string("| ") + name + " |";
+    double sum = 0.0;
+    for (auto& s : seqs) {
+      double v = get(s.scores).miou();
+      sum += v;
+      r += " " + pct(v) + " |";
+    }
+    r += " " + pct(seqs.empty() ? 0.0 : sum / seqs.size()) + " |\n";
+    return r;
+  };
+  if (with_2d_3d) {
+    t += row("2D", [](const ModalityScores& m) -> const Confusion& { return m.c2d; });
+    t += row("3D", [](const ModalityScores& m) -> const Confusion& { return m.c3d; });
+  }
+  t += row("xM", [](const ModalityScores& m) -> const Confusion& { return m.cxm; });
+  return t;
+}
+
+json::Value scores_json(const std::vector<SequenceScores>& seqs, const data::ClassSet& classes) {
+  json::Value out = json::Value::object();
+  json::Value arr = json::Value::array();
+  double sum[4] = {0, 0, 0, 0};
+  for (auto& s : seqs) {
+    json::Value v = json::Value::object();
+    v["name"] = s.name;
+    v["frames"] = s.frames;
+    v["points"] = s.points;
+    const Confusion* cs[4] = {&s.scores.c2d, &s.scores.c3d, &s.scores.cxm, &s.scores.cpl};
+    const char* names[4] = {"2d", "3d", "xm", "pseudo_label"};
+    for (int m = 0; m < 4; ++m) {
+      json::Value mv = json::Value::object();
+      mv["miou"] = 100.0 * cs[m]->miou();
+      json::Value per = json::Value::object();
+      for (int c = 0; c < cs[m]->classes(); ++c) {
+        double iou = cs[m]->iou(c);
+        per[classes.names[c]] = std::isnan(iou) ? json::Value() : json::Value(100.0 * iou);
+      }
+      mv["iou"] = per;
+      v[names[m]] = mv;
+      sum[m] += cs[m]->miou();
+    }
+    arr.push_back(v);
+  }
+  out["sequences"] = arr;
+  json::Value avg = json::Value::object();
+  const char* names[4] = {"2d", "3d", "xm", "pseudo_label"};
+  for (int m = 0; m < 4; ++m) avg[names[m]] = seqs.empty() ? 0.0 : 100.0 * sum[m] / seqs.size();
+  out["average_miou"] = avg;
+  return out;
+}
+
+std::string class_iou_table_markdown(const ModalityScores& s, const data::ClassSet& classes) {
+  std::string t = "| |";
+  for (int c = 0; c < data::kNumClasses; ++c) t += std::string(" ") + classes.names[c] + " |";
+  t += " mIoU |\n|---|";
+  for (int c = 0; c <= data::kNumClasses; ++c) t += "---|";
+  t += "\n";
+  const Confusion* cs[3] = {&s.c2d, &s.c3d, &s.cxm};
+  const char* names[3] = {"2D", "3D", "xM"};
+  for (int m = 0; m < 3; ++m) {
+    t += std::string("| ") + names[m] + " |";
+    for (int c = 0; c < data::kNumClasses; ++c) {
+      double v = cs[m]->iou(c);
+      t += " " + (std::isnan(v) ? std::string("-") : pct(v)) + " |";
+    }
+    t += " " + pct(cs[m]->miou()) + " |\n";
+  }
+  return t;
+}
+
+}  // namespace comac::eval

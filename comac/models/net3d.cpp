@@ -1,0 +1,49 @@
+#include "comac/models/net3d.h"
+
+namespace comac::models {
+
+Net3D::Net3D(const Net3DConfig& cfg, Rng& rng)
+    : cfg_(cfg), scn_([&] {
+        UNetSCNConfig c = cfg.scn;
+        c.num_classes = 0;
+        return c;
+      }(), rng),
+      head_(cfg.scn.m, cfg.classes, rng) {
+  register_module("net", &scn_);
+  register_module("head", &head_);
+  if (cfg.dual_head) {
+    head2_ = std::make_unique<ag::Linear>(cfg.scn.m, cfg.classes, rng);
+    register_module("head2", head2_.get());
+  }
+}
+
+NetOutput Net3D::forward(const Tensor& points, const float* offset) {
+  COMAC_CHECK(points.dim() == 2 && points.size(1) >= 3, "Net3D: points shape ", points.shape().str(),
+              ", expected [N, >= 3]");
+  const int64_t n = points.size(0), F = cfg_.scn.m;
+  NetOutput out;
+  if (n == 0) {  // nothing in view: an empty prediction, no NaN
+    out.features = ag::Var(Tensor::empty({0, F}));
+    out.logits = ag::Var(Tensor::empty({0, cfg_.classes}));
+    if (head2_) out.logits2 = ag::Var(Tensor::empty({0, cfg_.classes}));
+    vox_.out_of_extent = 0;
+    vox_.num_voxels = 0;
+    return out;
+  }
+  sparse::VoxelizeOptions vo = cfg_.scn.voxelize;
+  if (offset)
+    for (int j = 0; j < 3; ++j) vo.offset[j] = offset[j];
+  sparse::voxelize(vox_, table_, points.data(), n, points.size(1), vo);
+  if (vox_.num_voxels == 0) {
+    // Every point beyond the extent: they keep zero features (the output layer's policy).
+    out.features = ag::Var(Tensor::zeros({n, F}));
+  } else {
+    maps_.reset(vox_.keys, &table_);
+    out.features = scn_.forward(ag::Var(Tensor::full({n, cfg_.scn.in_channels}, 1.0f)), vox_, maps_);
+  }
+  out.logits = head_.forward(out.features);
+  if (head2_) out.logits2 = head2_->forward(out.features);
+  return out;
+}
+
+}  // namespace comac::models

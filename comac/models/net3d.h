@@ -1,0 +1,43 @@
+// The 3D branch: UNetSCN over the voxelised points (in the camera's view), its features
+// devoxelised back to the points, then a linear classifier (and xMUDA's optional second head).
+#pragma once
+#include <memory>
+
+#include "autograd/nn/linear.h"
+#include "comac/models/net_output.h"
+#include "comac/models/unet_scn.h"
+
+namespace comac::models {
+
+struct Net3DConfig {
+  UNetSCNConfig scn;  // num_classes stays 0: the heads live here
+  int64_t classes = 11;
+  bool dual_head = false;
+};
+
+class Net3D : public ag::Module {
+ public:
+  Net3D(const Net3DConfig& cfg, Rng& rng);
+  // points [N, >= 3] (x y z in metres). offset: an extra translation in voxels (pre-training's
+  // random one), or null. N = 0 gives empty [0, F] / [0, C] outputs. Points outside the voxel
+  // extent are counted (last_out_of_extent()) and get the features of no voxel (zero), by
+  // the voxelizer's documented policy.
+  NetOutput forward(const Tensor& points, const float* offset = nullptr);
+  const Net3DConfig& config() const { return cfg_; }
+  int64_t feature_dim() const { return cfg_.scn.m; }
+  int64_t last_out_of_extent() const { return vox_.out_of_extent; }
+  int64_t last_voxels() const { return vox_.num_voxels; }
+  UNetSCN& backbone() { return scn_; }
+
+ private:
+  Net3DConfig cfg_;
+  UNetSCN scn_;
+  ag::Linear head_;
+  std::unique_ptr<ag::Linear> head2_;
+  // Kept across frames so that a warm loop allocates nothing.
+  sparse::CoordHashTable table_;
+  sparse::Voxelization vox_;
+  sparse::MapCache maps_;
+};
+
+}  // namespace comac::models

@@ -1,0 +1,218 @@
+#include "comac/models/preset.h"
+
+#include <map>
+
+#include "tensor/error.h"
+
+namespace comac::models {
+
+namespace {
+
+// The paper's networks (METHODS.md section 3) and xMUDA's recipe (100k iterations, batch 8,
+// Adam 1e-3, /10 at 80k and 90k); target frames at 480 x 302.
+const char* kPaper = R"({
+  "name": "paper",
+  "classes": "s2s",
+  "source_camera": [1241, 376],
+  "target_camera": [480, 302],
+  "target_frames_per_sequence": 0,
+  "net2d": {"widths": [64, 128, 256, 512], "blocks": [3, 4, 6, 3], "dropout": 0.4, "dual_head": false},
+  "net3d": {"m": 16, "levels": 7, "reps": 1, "scale": 20, "full_scale": 4096, "dual_head": false},
+  "pretrain": {"iterations": 100000, "batch": 8, "lr": 0.001, "decay_at": [0.8, 0.9],
+               "source_frames_per_sequence": 60, "val_frames_per_sequence": 40,
+               "crop": [480, 302], "hflip": 0.5, "color_jitter": 0.4,
+               "rotation_noise": 0.1, "flip_y": 0.5, "rotate_z": true, "translate": true,
+               "checkpoint_every": 1000, "seed": 1},
+  "adapt": {}
+})";
+
+// The default. Why these sizes: pre-training must finish in <= 10 minutes on 2 cores and a
+// CoMAC frame (teacher on the raw input and every view, student step, for both modalities)
+// must take <= 100 ms. So: the source camera at half KITTI size (620 x 188) with xMUDA's crop
+// at half scale (240 x 151); targets at 240 x 151; a narrow ResNet-18-like 2D net (one block
+// per stage, widths 16..128: ~1.2 GFLOP per forward); a UNetSCN with m = 8 and 5 levels on
+// 10 cm voxels (scale 10: a fourth of the 5 cm voxels); 2,400 iterations of batch 2.
+const char* kEmbedded = R"({
+  "name": "embedded",
+  "classes": "s2s",
+  "source_camera": [620, 188],
+  "target_camera": [240, 151],
+  "target_frames_per_sequence": 20,
+  "net2d": {"widths": [16, 32, 64, 128], "blocks": [1, 1, 1, 1], "dropout": 0.4, "dual_head": false},
+  "net3d": {"m": 8, "levels": 5, "reps": 1, "scale": 10, "full_scale": 4096, "dual_head": false},
+  "pretrain": {"iterations": 2400, "batch": 2, "lr": 0.001, "decay_at": [0.8, 0.9],
+               "source_frames_per_sequence": 16, "val_frames_per_sequence": 8,
+               "crop": [240, 151], "hflip": 0.5, "color_jitter": 0.4,
+               "rotation_noise": 0.1, "flip_y": 0.5, "rotate_z": true, "translate": true,
+               "checkpoint_every": 400, "seed": 1},
+  "adapt": {}
+})";
+
+const std::map<std::string, const char*>& builtins() {
+  static const std::map<std::string, const char*> m = {{"paper", kPaper}, {"embedded", kEmbedded}};
+  return m;
+}
+
+std::vector<int64_t> ints(json::ConfigReader& r, const std::string& key, const std::vector<int64_t>& fb) {
+  std::vector<double> fbd(fb.begin(), fb.end());
+  std::vector<double> v = r.numbers(key, fbd);
+  std::vector<int64_t> out;
+  for (double d : v) {
+    COMAC_CHECK(d == static_cast<double>(static_cast<int64_t>(d)), r.where(), ": key '", key, "' holds ", d,
+                ", expected integers");
+    out.push_back(static_cast<int64_t>(d));
+  }
+  return out;
+}
+
+void pair(json::ConfigReader& r, const std::string& key, int64_t& w, int64_t& h) {
+  if (!r.has(key)) return;
+  std::vector<int64_t> v = ints(r, key, {});
+  COMAC_CHECK(v.size() == 2 && v[0] > 0 && v[1] > 0, r.where(), ": key '", key, "' must be [width, height]");
+  w = v[0];
+  h = v[1];
+}
+
+void collect_differences(const json::Value& a, const json::Value& b, const std::string& path,
+                         std::vector<std::string>& out) {
+  if (a.is_object() && b.is_object()) {
+    for (auto& [k, v] : a.items()) {
+      const std::string p = path.empty() ? k : path + "." + k;
+      if (!b.has(k)) out.push_back(p + " (only in the first)");
+      else collect_differences(v, b.at(k), p, out);
+    }
+    for (auto& [k, v] : b.items())
+      if (!a.has(k)) out.push_back((path.empty() ? k : path + "." + k) + " (only in the second)");
+    return;
+  }
+  if (a.dump(-1) != b.dump(-1)) out.push_back(path + ": " + a.dump(-1) + " vs " + b.dump(-1));
+}
+
+}  // namespace
+
+std::vector<std::string> builtin_preset_names() { return {"embedded", "paper"}; }
+
+Preset parse_preset(const json::Value& doc, const std::string& origin) {
+  Preset p;
+  json::ConfigReader r(doc, origin);
+  p.name = r.string("name");
+  p.classes = r.string("classes", p.classes);
+  COMAC_CHECK(p.classes == "s2s" || p.classes == "s2w", origin, ": key 'classes' is '", p.classes,
+              "', expected s2s or s2w");
+  pair(r, "source_camera", p.source_width, p.source_height);
+  pair(r, "target_camera", p.target_width, p.target_height);
+  p.target_frames_per_sequence = r.integer("target_frames_per_sequence", 0);
+  {
+    json::ConfigReader n = r.section("net2d");
+    p.net2d.unet.widths = ints(n, "widths", p.net2d.unet.widths);
+    p.net2d.unet.blocks = ints(n, "blocks", p.net2d.unet.blocks);
+    COMAC_CHECK(p.net2d.unet.widths.size() == 4 && p.net2d.unet.blocks.size() == 4, origin,
+                ": net2d.widths and net2d.blocks need 4 entries each");
+    p.net2d.unet.dropout = static_cast<float>(n.number("dropout", p.net2d.unet.dropout));
+    p.net2d.dual_head = n.boolean("dual_head", false);
+    n.finish();
+  }
+  {
+    json::ConfigReader n = r.section("net3d");
+    p.net3d.scn.m = n.integer("m", p.net3d.scn.m);
+    p.net3d.scn.levels = static_cast<int>(n.integer("levels", p.net3d.scn.levels));
+    p.net3d.scn.reps = static_cast<int>(n.integer("reps", p.net3d.scn.reps));
+    p.net3d.scn.voxelize.scale = static_cast<float>(n.number("scale", p.net3d.scn.voxelize.scale));
+    p.net3d.scn.voxelize.full_scale = n.integer("full_scale", p.net3d.scn.voxelize.full_scale);
+    p.net3d.dual_head = n.boolean("dual_head", false);
+    COMAC_CHECK(p.net3d.scn.m >= 1 && p.net3d.scn.levels >= 1, origin, ": net3d.m and net3d.levels must be >= 1");
+    n.finish();
+  }
+  {
+    json::ConfigReader t = r.section("pretrain");
+    PretrainRecipe& q = p.pretrain;
+    q.iterations = t.integer("iterations", q.iterations);
+    q.batch = t.integer("batch", q.batch);
+    q.lr = t.number("lr", q.lr);
+    q.decay_at = t.numbers("decay_at", q.decay_at);
+    q.source_frames_per_sequence = t.integer("source_frames_per_sequence", q.source_frames_per_sequence);
+    q.val_frames_per_sequence = t.integer("val_frames_per_sequence", q.val_frames_per_sequence);
+    pair(t, "crop", q.crop_w, q.crop_h);
+    q.hflip = static_cast<float>(t.number("hflip", q.hflip));
+    q.color_jitter = static_cast<float>(t.number("color_jitter", q.color_jitter));
+    q.rotation_noise = static_cast<float>(t.number("rotation_noise", q.rotation_noise));
+    q.flip_y = static_cast<float>(t.number("flip_y", q.flip_y));
+    q.rotate_z = t.boolean("rotate_z", q.rotate_z);
+    q.translate = t.boolean("translate", q.translate);
+    q.checkpoint_every = t.integer("checkpoint_every", q.checkpoint_every);
+    q.seed = static_cast<uint64_t>(t.integer("seed", static_cast<int64_t>(q.seed)));
+    COMAC_CHECK(q.iterations >= 1 && q.batch >= 1 && q.lr > 0, origin,
+                ": pretrain.iterations, batch and lr must be positive");
+    t.finish();
+  }
+  p.adapt = r.has("adapt") ? r.value("adapt") : json::Value::object();
+  r.finish();
+  const int64_t classes = p.classes == "s2s" || p.classes == "s2w" ? 11 : 0;
+  p.net2d.classes = classes;
+  p.net3d.classes = classes;
+  p.source_json = doc;
+  return p;
+}
+
+Preset load_preset(const std::string& name_or_path) {
+  auto it = builtins().find(name_or_path);
+  if (it != builtins().end()) return parse_preset(json::parse(it->second, "preset " + it->first), "preset " + it->first);
+  COMAC_CHECK(name_or_path.find('/') != std::string::npos || name_or_path.find(".json") != std::string::npos,
+              "unknown preset '", name_or_path, "' (built in: embedded, paper; or a path to a .json file)");
+  return parse_preset(json::parse_file(name_or_path), name_or_path);
+}
+
+json::Value preset_to_json(const Preset& p) {
+  json::Value v = json::Value::object();
+  auto arr = [](const std::vector<int64_t>& xs) {
+    json::Value a = json::Value::array();
+    for (int64_t x : xs) a.push_back(json::Value(x));
+    return a;
+  };
+  v["name"] = p.name;
+  v["classes"] = p.classes;
+  v["source_camera"] = arr({p.source_width, p.source_height});
+  v["target_camera"] = arr({p.target_width, p.target_height});
+  v["target_frames_per_sequence"] = p.target_frames_per_sequence;
+  json::Value& n2 = v["net2d"];
+  n2["widths"] = arr(p.net2d.unet.widths);
+  n2["blocks"] = arr(p.net2d.unet.blocks);
+  n2["dropout"] = static_cast<double>(p.net2d.unet.dropout);
+  n2["dual_head"] = p.net2d.dual_head;
+  json::Value& n3 = v["net3d"];
+  n3["m"] = p.net3d.scn.m;
+  n3["levels"] = static_cast<int64_t>(p.net3d.scn.levels);
+  n3["reps"] = static_cast<int64_t>(p.net3d.scn.reps);
+  n3["scale"] = static_cast<double>(p.net3d.scn.voxelize.scale);
+  n3["full_scale"] = p.net3d.scn.voxelize.full_scale;
+  n3["dual_head"] = p.net3d.dual_head;
+  const PretrainRecipe& q = p.pretrain;
+  json::Value& t = v["pretrain"];
+  t["iterations"] = q.iterations;
+  t["batch"] = q.batch;
+  t["lr"] = q.lr;
+  json::Value d = json::Value::array();
+  for (double x : q.decay_at) d.push_back(x);
+  t["decay_at"] = d;
+  t["source_frames_per_sequence"] = q.source_frames_per_sequence;
+  t["val_frames_per_sequence"] = q.val_frames_per_sequence;
+  t["crop"] = arr({q.crop_w, q.crop_h});
+  t["hflip"] = static_cast<double>(q.hflip);
+  t["color_jitter"] = static_cast<double>(q.color_jitter);
+  t["rotation_noise"] = static_cast<double>(q.rotation_noise);
+  t["flip_y"] = static_cast<double>(q.flip_y);
+  t["rotate_z"] = q.rotate_z;
+  t["translate"] = q.translate;
+  t["checkpoint_every"] = q.checkpoint_every;
+  t["seed"] = static_cast<int64_t>(q.seed);
+  v["adapt"] = p.adapt;
+  return v;
+}
+
+std::vector<std::string> preset_differences(const json::Value& a, const json::Value& b) {
+  std::vector<std::string> out;
+  collect_differences(a, b, "", out);
+  return out;
+}
+
+}  // namespace comac::models
