@@ -1,0 +1,90 @@
+#include "comac/cli/adapt_common.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "autograd/checkpoint.h"
+#include "comac/methods/method.h"
+
+namespace comac::cli {
+
+void apply_overrides(json::Value& root, const std::string& spec) {
+  size_t start = 0;
+  while (start < spec.size()) {
+    size_t end = spec.find(',', start);
+    if (end == std::string::npos) end = spec.size();
+    const std::string item = spec.substr(start, end - start);
+    start = end + 1;
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    COMAC_CHECK(eq != std::string::npos && eq > 0, "--set: '", item, "' is not key=value");
+    const std::string key = item.substr(0, eq), val = item.substr(eq + 1);
+    json::Value* node = &root;
+    size_t p = 0;
+    while (true) {
+      const size_t dot = key.find('.', p);
+      const std::string part = key.substr(p, dot == std::string::npos ? std::string::npos : dot - p);
+      COMAC_CHECK(!part.empty(), "--set: empty part in key '", key, "'");
+      if (!node->is_object()) *node = json::Value::object();
+      node = &(*node)[part];
+      if (dot == std::string::npos) break;
+      p = dot + 1;
+    }
+    try {
+      *node = json::parse(val, "--set " + key);
+    } catch (const Error&) {
+      *node = json::Value(val);
+    }
+  }
+}
+
+data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames) {
+  COMAC_CHECK(bench == "s2s" || bench == "s2w", "--bench '", bench, "': adaptation runs on s2s or s2w");
+  COMAC_CHECK(bench == p.classes, "--bench ", bench, " needs a source model trained for its classes; this one was "
+              "trained for ", p.classes, " (comac pretrain --set classes=", bench, ")");
+  data::StreamOptions o;
+  o.reverse = reverse;
+  o.width = p.target_width;
+  o.height = p.target_height;
+  o.frames = frames > 0 ? frames : p.target_frames_per_sequence;
+  o.classes = p.classes;
+  return data::Stream(data::builtin_stream(bench, "train"), o);
+}
+
+methods::RunResult run_with_progress(const std::string& method, const models::SourceModel& source,
+                                     data::Stream& stream, uint64_t seed, bool e_test) {
+  const json::Value settings = source.preset.adapt.is_object() && source.preset.adapt.has(method)
+                                   ? source.preset.adapt.at(method)
+                                   : json::Value();
+  std::unique_ptr<methods::Method> m = methods::make_method(method, source, settings, seed);
+  std::unique_ptr<Progress> bar;
+  methods::RunOptions opt;
+  opt.e_test = e_test;
+  opt.progress = [&](const methods::RunProgress& p) {
+    char s[128];
+    std::snprintf(s, sizeof s, "mIoU %.1f  %s/frame", 100 * p.running_miou, format_ms(p.ms_per_frame).c_str());
+    if (p.sequence_done) {
+      if (bar) bar->finish(s);
+      bar.reset();
+      return;
+    }
+    if (!bar) bar = std::make_unique<Progress>(method + " " + p.sequence, p.sequence_frames);
+    bar->update(p.frame_in_sequence, s);
+  };
+  stream.rewind();
+  return methods::run_method(*m, stream, opt);
+}
+
+void write_results(const std::string& dir, const std::string& stem, const std::vector<methods::RunResult>& rows,
+                   const data::ClassSet& classes, const json::Value& meta) {
+  std::filesystem::create_directories(dir);
+  json::Value v = meta;
+  json::Value arr = json::Value::array();
+  for (auto& r : rows) arr.push_back(methods::run_json(r, classes));
+  v["results"] = arr;
+  json::write_file(dir + "/" + stem + ".json", v);
+  ag::write_file_atomic(dir + "/" + stem + ".csv", methods::table1_csv(rows));
+  ag::write_file_atomic(dir + "/" + stem + ".md", methods::table1_markdown(rows));
+}
+
+}  // namespace comac::cli

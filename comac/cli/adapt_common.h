@@ -1,0 +1,25 @@
+// Shared by the subcommands that adapt (adapt, demo, table): loading the checkpoint and
+// preset, building the target stream, applying --set overrides, printing progress.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "comac/cli/progress.h"
+#include "comac/data/stream.h"
+#include "comac/methods/runner.h"
+#include "comac/models/source_model.h"
+
+namespace comac::cli {
+
+// "a.b=1,c.d=true": each value parsed as JSON when it parses, else taken as a string.
+void apply_overrides(json::Value& root, const std::string& spec);
+// The target stream of a benchmark at the checkpoint preset's camera and frame count.
+data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames);
+// Runs one method with a progress line per sequence; returns its result.
+methods::RunResult run_with_progress(const std::string& method, const models::SourceModel& source,
+                                     data::Stream& stream, uint64_t seed, bool e_test);
+// Writes <dir>/<stem>.json, .csv and .md for a set of results.
+void write_results(const std::string& dir, const std::string& stem, const std::vector<methods::RunResult>& rows,
+                   const data::ClassSet& classes, const json::Value& meta);
+
+}  // namespace comac::cli

@@ -1,0 +1,69 @@
+// comac adapt: adapts the source models over a benchmark stream with one or more methods and
+// prints the paper's Table 1 layout (one column per sequence, then Avg), the per-stage cost
+// and memory, and writes JSON, CSV and Markdown.
+#include <cstdio>
+
+#include "comac/cli/adapt_common.h"
+#include "comac/cli/args.h"
+#include "comac/methods/method.h"
+#include "tensor/threads.h"
+
+namespace comac::cli {
+
+int cmd_adapt(int argc, char** argv) {
+  Args args("adapt", "continual test-time adaptation over a benchmark stream, scored one-pass (I-Test)");
+  args.option("method", "comac", "method, or several separated by commas (source, comac, ...)")
+      .option("bench", "s2s", "benchmark: s2s or s2w")
+      .option("ckpt", "", "source checkpoint (required)")
+      .option("frames", "0", "frames per sequence (0: the preset's)")
+      .option("set", "", "settings overrides, e.g. comac.p_rs=0.3,comac.tau_cf=0.5")
+      .option("out", "", "folder for the JSON / CSV / Markdown results (default: runs/adapt-<bench>)")
+      .option("seed", "1", "random seed of the methods")
+      .option("threads", "", "threads (default: COMAC_THREADS or 2)")
+      .flag("reverse", "play the sequences in reverse order (the paper's 'rev' rows)")
+      .flag("etest", "also re-score every sequence at its end (E-Test)");
+  if (!args.parse(argc, argv)) return 0;
+  if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
+  COMAC_CHECK(!args.get("ckpt").empty(), "comac adapt: --ckpt FILE is required");
+  models::SourceModel src = models::SourceModel::load(args.get("ckpt"));
+  if (!src.preset.adapt.is_object()) src.preset.adapt = json::Value::object();
+  apply_overrides(src.preset.adapt, args.get("set"));
+  const std::string bench = args.get("bench");
+  data::Stream stream = target_stream(src.preset, bench, args.flag_set("reverse"), args.get_int("frames"));
+  std::printf("comac adapt: %s on %s%s, %lld sequences x %lld frames, %d threads, build %s\n",
+              args.get("method").c_str(), bench.c_str(), args.flag_set("reverse") ? " (reversed)" : "",
+              (long long)stream.sequences().size(),
+              (long long)(stream.sequences().empty() ? 0 : stream.sequences()[0].frames), num_threads(), build_arch());
+  std::printf("adapt settings: %s\n", src.preset.adapt.dump(-1).c_str());
+  std::vector<methods::RunResult> rows;
+  std::string list = args.get("method");
+  for (size_t p = 0; p <= list.size();) {
+    size_t e = list.find(',', p);
+    if (e == std::string::npos) e = list.size();
+    const std::string name = list.substr(p, e - p);
+    p = e + 1;
+    if (name.empty()) continue;
+    rows.push_back(run_with_progress(name, src, stream, static_cast<uint64_t>(args.get_int("seed")),
+                                     args.flag_set("etest")));
+  }
+  std::printf("\nxM mIoU %% per sequence (I-Test):\n%s", methods::table1_markdown(rows).c_str());
+  for (auto& r : rows) {
+    std::printf("\nper-frame cost of %s (%d threads), peak RSS %.0f MB, %lld skipped updates:\n%s", r.method.c_str(),
+                num_threads(), r.peak_rss_bytes / 1048576.0, (long long)r.skipped_updates,
+                methods::cost_table_markdown(r).c_str());
+  }
+  const std::string out = args.get("out").empty() ? "runs/adapt-" + bench : args.get("out");
+  json::Value meta = json::Value::object();
+  meta["command"] = "comac adapt";
+  meta["checkpoint"] = args.get("ckpt");
+  meta["bench"] = bench;
+  meta["reverse"] = args.flag_set("reverse");
+  meta["threads"] = static_cast<int64_t>(num_threads());
+  meta["preset"] = models::preset_to_json(src.preset);
+  write_results(out, std::string(bench) + (args.flag_set("reverse") ? "-rev" : ""), rows,
+                data::class_set(src.preset.classes), meta);
+  std::printf("\nwrote %s/%s.{json,csv,md}\n", out.c_str(), (bench + (args.flag_set("reverse") ? "-rev" : "")).c_str());
+  return 0;
+}
+
+}  // namespace comac::cli

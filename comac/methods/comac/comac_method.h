@@ -1,0 +1,63 @@
+// CoMAC (paper sections 3.1-3.5, Algorithm 1): per frame and modality, the EMA teacher on the
+// raw input and on the augmented views gives p, p~ (eq. 3-4); iMPA weighs them by the
+// centroid softmax of their features (eq. 5-7); xMPF fuses the modalities (eq. 8-10) into the
+// pseudo-label y^; the student on the raw input feeds the class-wise momentum queues with its
+// confident features or, with probability p_rs, restores pseudo-source ones (eq. 11-13); the
+// loss is CE(student, y^) + lambda_cts * contrastive (eq. 14-16); one Adam step; teacher EMA
+// (eq. 17); centroids = queue means. The prediction scored for a frame is made before its
+// update (I-Test).
+#pragma once
+#include "comac/methods/comac/comac_settings.h"
+#include "comac/methods/method.h"
+#include "autograd/optim/optimizer.h"
+#include "kernels/comac/class_queues.h"
+
+namespace comac::methods {
+
+class ComacMethod : public Method {
+ public:
+  ComacMethod(const models::SourceModel& source, const ComacSettings& settings, uint64_t seed);
+  std::string name() const override { return "comac"; }
+  FrameResult step(const data::Frame& frame) override;
+  FrameResult predict(const data::Frame& frame) override;
+  void save_state(ag::Checkpoint& ck) const override;
+  void load_state(const ag::Checkpoint& ck) override;
+  json::Value settings() const override { return s_.to_json(); }
+
+  // For tests and the cost table.
+  const kernels::ClassQueues& queues(int modality) const { return mod_[modality].queues; }
+  const Tensor& centroids(int modality) const { return mod_[modality].centroids; }
+  int64_t restores() const { return restores_; }
+  int64_t enqueues() const { return enqueues_; }
+
+ private:
+  // Per modality: the queues, the pseudo-source bank Z_src (eq. 2), the current centroids.
+  struct Modality {
+    kernels::ClassQueues queues;
+    Tensor bank;       // [K, Nq, F]
+    Tensor centroids;  // [K, F]
+    int64_t F = 0;
+  };
+  // The teacher's view of one modality (eq. 3-7).
+  struct TeacherOut {
+    Tensor p, p_aug;        // [N, C] probabilities (or logits with use_logits)
+    Tensor prob;            // [N, C] softmax of the raw-input prediction (scored by default)
+    Tensor p_hat;           // [N, C] iMPA's fusion
+    Tensor w_hat;           // [N] xMPF's modality weight (eq. 8)
+    bool present = false;
+  };
+  TeacherOut teacher(int m, const data::Frame& f);
+  void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
+  void update_queues(int m, const Tensor& anchors, const IntTensor& cls, const IntTensor& counts, bool restore);
+  FrameResult empty_result(const data::Frame& f) const;
+
+  ComacSettings s_;
+  models::SourceModel student_, teacher_;
+  std::unique_ptr<ag::Adam> opt_;
+  Modality mod_[2];
+  Rng rng_;
+  int64_t K_;
+  int64_t frames_ = 0, restores_ = 0, enqueues_ = 0;
+};
+
+}  // namespace comac::methods

@@ -1,0 +1,43 @@
+// CoMAC's settings: the paper's values as defaults (METHODS.md 1.10), and every ambiguity of
+// METHODS.md 1.11 as an option whose default is the paper's reading as printed.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "comac/util/json.h"
+#include "kernels/comac/contrastive.h"
+
+namespace comac::methods {
+
+struct ComacSettings {
+  // Views (implementation details): four resizes, five z-rotations.
+  std::vector<double> resize = {0.5, 0.625, 0.75, 0.875};
+  std::vector<double> rotate = {60, 120, 180, 240, 300};
+  // CMQ (eq. 11-13)
+  int64_t n_q = 4096, n_enq = 200;
+  double p_rs = 0.5, tau_cf = 0.8;
+  bool gamma_per_class = false;  // 1.11.8: one gamma_t per step for every class and modality
+  bool require_argmax = true;    // 1.11.7: class k takes points predicted as k
+  // Loss (eq. 14-16)
+  double lambda_cts = 1.0;
+  kernels::ContrastiveArgs contrastive;  // 1.11.2: printed ratio, T = 1, negatives only, sum
+  // Optimisation (Adam as pre-training), teacher EMA (eq. 17)
+  double lr = 1.25e-5;
+  std::string params = "all";  // all | bn
+  double lambda_s = 0.999;
+  double clip_grad_norm = 0.0;  // 0: off
+  bool student_dropout = false;  // the paper is silent; off keeps the student's features stable
+  // iMPA / xMPF readings
+  bool use_logits = false;          // 1.11.4: p and p~ are probabilities
+  bool renorm_aug_feature = false;  // 1.11.5: z~ (a mean of unit vectors) as printed
+  bool renorm_centroids = false;
+  bool renorm_source_samples = false;
+  std::string predict = "teacher";  // 1.11.10: teacher | student | impa | xmpf
+  // Ablations (Fig. 3, Table 3)
+  bool raw_only = false, aug_only = false, no_impa = false, no_xmpf = false, no_update = false, no_restore = false;
+
+  static ComacSettings from_json(const json::Value& v, const std::string& where);
+  json::Value to_json() const;
+};
+
+}  // namespace comac::methods

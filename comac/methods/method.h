@@ -1,0 +1,51 @@
+// One interface for every adaptation method (CoMAC and the baselines): given a frame, return
+// the prediction made BEFORE adapting on it (the one-pass I-Test protocol), then adapt.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "autograd/checkpoint.h"
+#include "comac/data/frame.h"
+#include "comac/models/source_model.h"
+#include "comac/util/json.h"
+#include "comac/util/stage_timer.h"
+
+namespace comac::methods {
+
+struct FrameResult {
+  Tensor prob2d, prob3d;   // [N, C] softmax of each modality: the scored prediction (either may be undefined)
+  IntTensor pseudo_label;  // [N] the method's pseudo-label (-100 where it keeps none), when it makes one
+  bool updated = false;    // an optimizer step was applied
+  bool skipped = false;    // the update was skipped (non-finite loss or gradient)
+  double loss = 0.0;       // the adaptation loss (0 when none)
+};
+
+class Method {
+ public:
+  virtual ~Method() = default;
+  virtual std::string name() const = 0;
+  // Predicts the frame with the current weights, then adapts on it.
+  virtual FrameResult step(const data::Frame& frame) = 0;
+  // Predicts with the current weights, no adaptation (E-Test re-scoring).
+  virtual FrameResult predict(const data::Frame& frame) = 0;
+  // Adaptation state (weights, optimizer moments, queues, generators) for resume.
+  virtual void save_state(ag::Checkpoint& ck) const = 0;
+  virtual void load_state(const ag::Checkpoint& ck) = 0;
+  // The settings it runs with (for the results JSON).
+  virtual json::Value settings() const = 0;
+
+  StageTimer& timer() { return timer_; }
+  int64_t skipped_updates() const { return skipped_; }
+
+ protected:
+  StageTimer timer_;
+  int64_t skipped_ = 0;
+};
+
+// Methods by name: source, pslabel, tent, lame, xmuda_pl, mmtta, mmtta_rs, cotta, eata, eta, comac.
+// `settings` is the method's section of the preset's "adapt" object (may be null: defaults).
+std::unique_ptr<Method> make_method(const std::string& name, const models::SourceModel& source,
+                                    const json::Value& settings, uint64_t seed);
+std::vector<std::string> method_names();
+
+}  // namespace comac::methods

@@ -1,0 +1,51 @@
+// Runs a method over a stream with the one-pass protocol (I-Test: each frame is scored with
+// the prediction made before the update on it) and collects per-sequence scores, per-frame
+// curves, the per-stage cost and memory. E-Test (each sequence re-scored at its end with
+// the weights reached then) is an option.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "comac/data/stream.h"
+#include "comac/eval/segment_eval.h"
+#include "comac/methods/method.h"
+
+namespace comac::methods {
+
+struct RunProgress {
+  std::string sequence;
+  int64_t frame_in_sequence = 0, sequence_frames = 0, frames_done = 0, total_frames = 0;
+  double running_miou = 0;  // xM mIoU of the sequence so far
+  double ms_per_frame = 0;  // mean over the sequence so far
+  bool sequence_done = false;
+};
+
+struct RunOptions {
+  bool e_test = false;  // also re-score every sequence at its end (needs a second pass over it)
+  std::function<void(const RunProgress&)> progress;
+};
+
+struct RunResult {
+  std::string method;
+  std::vector<eval::SequenceScores> sequences;    // I-Test
+  std::vector<eval::SequenceScores> e_test;       // E-Test, when asked
+  std::vector<double> frame_miou;                 // xM mIoU of each frame (for the curves)
+  std::vector<std::string> frame_sequence;
+  StageTimer timer;
+  int64_t frames = 0, skipped_updates = 0;
+  double seconds = 0, ms_per_frame = 0;
+  int64_t peak_rss_bytes = 0;
+  json::Value settings;
+};
+
+RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt = {});
+
+// Table 1 layout: one row per result (its xM mIoU per sequence, then the average).
+std::string table1_markdown(const std::vector<RunResult>& rows, bool bold_best = true);
+std::string table1_csv(const std::vector<RunResult>& rows);
+json::Value run_json(const RunResult& r, const data::ClassSet& classes);
+// The per-stage cost table: mean ms per frame of each stage.
+std::string cost_table_markdown(const RunResult& r);
+
+}  // namespace comac::methods

@@ -1,0 +1,43 @@
+#include "comac/methods/source/source_method.h"
+
+#include "autograd/tape.h"
+#include "comac/eval/segment_eval.h"
+
+namespace comac::methods {
+
+SourceMethod::SourceMethod(const models::SourceModel& source, const json::Value& settings) : model_(source.clone()) {
+  if (!settings.is_null()) {
+    json::ConfigReader r(settings, "adapt.source");
+    norm_ = r.string("norm", norm_);
+    r.finish();
+  }
+  COMAC_CHECK(norm_ == "eval" || norm_ == "batch", "adapt.source: norm '", norm_, "', expected eval or batch");
+  const ag::NormMode mode = norm_ == "eval" ? ag::NormMode::Eval : ag::NormMode::BatchStats;
+  model_.net2d->set_norm_mode(mode);
+  model_.net3d->set_norm_mode(mode);
+  model_.net2d->set_training(false);
+  model_.net3d->set_training(false);
+}
+
+FrameResult SourceMethod::predict(const data::Frame& f) {
+  StageTimer::Scope sc(timer_, "forward");
+  ag::NoGradGuard ng;
+  FrameResult r;
+  const int64_t C = model_.preset.net2d.classes;
+  if (f.num_points() == 0) {
+    r.prob2d = Tensor::empty({0, C});
+    r.prob3d = Tensor::empty({0, C});
+    return r;
+  }
+  if (f.image.defined()) r.prob2d = eval::softmax_rows(model_.net2d->forward(f.image, f.pixels).logits.value());
+  r.prob3d = eval::softmax_rows(model_.net3d->forward(f.points).logits.value());
+  return r;
+}
+
+json::Value SourceMethod::settings() const {
+  json::Value v = json::Value::object();
+  v["norm"] = norm_;
+  return v;
+}
+
+}  // namespace comac::methods

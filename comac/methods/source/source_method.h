@@ -1,0 +1,24 @@
+// Source: the pre-trained models with no adaptation (the paper's first row). The norm
+// statistics are the running ones by default (the model as trained); "norm": "batch" uses
+// each frame's own (the BN mode of the paper's Source row is not stated).
+#pragma once
+#include "comac/methods/method.h"
+
+namespace comac::methods {
+
+class SourceMethod : public Method {
+ public:
+  SourceMethod(const models::SourceModel& source, const json::Value& settings);
+  std::string name() const override { return "source"; }
+  FrameResult step(const data::Frame& frame) override { return predict(frame); }
+  FrameResult predict(const data::Frame& frame) override;
+  void save_state(ag::Checkpoint&) const override {}
+  void load_state(const ag::Checkpoint&) override {}
+  json::Value settings() const override;
+
+ private:
+  models::SourceModel model_;
+  std::string norm_ = "eval";
+};
+
+}  // namespace comac::methods

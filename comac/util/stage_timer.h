@@ -1,0 +1,50 @@
+// Per-stage wall-clock accounting for one frame of adaptation (teacher raw, teacher views,
+// iMPA/xMPF, student forward, backward, optimizer, EMA, queues, contrastive loss, ...).
+// Stages are string literals in first-use order; nothing allocates after the first frame.
+#pragma once
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace comac {
+
+class StageTimer {
+ public:
+  static constexpr int kMaxStages = 32;
+  struct Stage {
+    const char* name = nullptr;
+    double total_ms = 0.0;
+    int64_t count = 0;
+  };
+
+  void add(const char* name, double ms);
+  void clear();
+  int size() const { return n_; }
+  const Stage& stage(int i) const { return st_[i]; }
+  double total_ms() const;
+  void merge(const StageTimer& o);
+
+  class Scope {
+   public:
+    Scope(StageTimer& t, const char* name) : t_(t), name_(name), t0_(std::chrono::steady_clock::now()) {}
+    ~Scope() {
+      t_.add(name_, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count());
+    }
+
+   private:
+    StageTimer& t_;
+    const char* name_;
+    std::chrono::steady_clock::time_point t0_;
+  };
+
+ private:
+  Stage st_[kMaxStages];
+  int n_ = 0;
+};
+
+// Resident memory of this process: current and peak (VmRSS / VmHWM), bytes.
+int64_t resident_bytes();
+int64_t peak_resident_bytes();
+
+}  // namespace comac
