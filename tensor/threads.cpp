@@ -1,6 +1,7 @@
 #include "tensor/threads.h"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <Eigen/Core>
 #include <atomic>
@@ -39,6 +40,14 @@ void set_num_threads(int n) {
   g_threads.store(n, std::memory_order_relaxed);
   omp_set_num_threads(n);
   Eigen::setNbThreads(n);
+}
+
+void ensure_passive_wait_policy(int argc, char** argv) {
+  (void)argc;
+  if (std::getenv("OMP_WAIT_POLICY")) return;
+  ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+  ::execv("/proc/self/exe", argv);
+  // exec failed (no /proc): carry on with the runtime's default policy.
 }
 
 const char* build_arch() {

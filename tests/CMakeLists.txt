@@ -11,7 +11,7 @@ function(comac_add_test_suite layer lib)
   add_executable(test_${layer} ${srcs})
   target_link_libraries(test_${layer} PRIVATE ${lib} comac_test_support GTest::gtest GTest::gtest_main comac_build_flags)
   gtest_discover_tests(test_${layer} PROPERTIES LABELS ${layer}
-    ENVIRONMENT "COMAC_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data" DISCOVERY_TIMEOUT 60)
+    ENVIRONMENT "COMAC_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data;OMP_WAIT_POLICY=PASSIVE" DISCOVERY_TIMEOUT 60)
 endfunction()
 
 file(GLOB support_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)

@@ -1,3 +1,7 @@
 #include "comac/cli/commands.h"
+#include "tensor/threads.h"
 
-int main(int argc, char** argv) { return comac::cli::run_main(argc, argv); }
+int main(int argc, char** argv) {
+  comac::ensure_passive_wait_policy(argc, argv);
+  return comac::cli::run_main(argc, argv);
+}

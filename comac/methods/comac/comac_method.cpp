@@ -10,6 +10,7 @@
 #include "comac/methods/common/views.h"
 #include "kernels/comac/centroid_weight.h"
 #include "kernels/comac/confident_select.h"
+#include "kernels/comac/fusion.h"
 #include "kernels/elementwise.h"
 #include "kernels/normalize.h"
 
@@ -100,18 +101,12 @@ void ComacMethod::impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_au
   kernels::centroid_weight_forward(wa.data(), za.data(), md.centroids.data(), k_aug.data(), n, md.F, K_);
   t.p_hat = Tensor::empty({n, K_});
   t.w_hat = Tensor::empty({n});
-  for (int64_t i = 0; i < n; ++i) {
-    float a = w[i], b = wa[i];
-    if (s_.raw_only) b = 0.0f;
-    if (s_.aug_only) a = 0.0f;
-    // eq. 7 (w/o iMPA: the plain average)
-    const float ca = s_.no_impa ? 0.5f : a / (a + b), cb = s_.no_impa ? 0.5f : b / (a + b);
-    for (int64_t c = 0; c < K_; ++c) t.p_hat[i * K_ + c] = ca * t.p[i * K_ + c] + cb * t.p_aug[i * K_ + c];
-    // eq. 8: sum when raw and augmented agree, else the larger
-    if (s_.raw_only) t.w_hat[i] = a;
-    else if (s_.aug_only) t.w_hat[i] = b;
-    else t.w_hat[i] = k[i] == k_aug[i] ? a + b : std::max(a, b);
-  }
+  const kernels::ImpaMode mode = s_.raw_only  ? kernels::ImpaMode::RawOnly
+                                 : s_.aug_only ? kernels::ImpaMode::AugOnly
+                                 : s_.no_impa  ? kernels::ImpaMode::PlainAverage
+                                               : kernels::ImpaMode::Weighted;
+  kernels::impa_fuse(t.p_hat.data(), t.w_hat.data(), t.p.data(), t.p_aug.data(), w.data(), wa.data(), k.data(),
+                     k_aug.data(), n, K_, mode);
 }
 
 ComacMethod::TeacherOut ComacMethod::teacher(int m, const data::Frame& f) {
@@ -200,13 +195,9 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   Tensor pxm = Tensor::empty({n, K_});
   {
     StageTimer::Scope sc(timer_, "iMPA + xMPF");
-    for (int64_t i = 0; i < n; ++i) {
-      float a = t[0].present ? t[0].w_hat[i] : 0.0f, b = t[1].w_hat[i];
-      if (s_.no_xmpf && t[0].present) a = b = 0.5f;
-      const float ca = a / (a + b), cb = b / (a + b);
-      for (int64_t c = 0; c < K_; ++c)
-        pxm[i * K_ + c] = (t[0].present ? ca * t[0].p_hat[i * K_ + c] : 0.0f) + cb * t[1].p_hat[i * K_ + c];
-    }
+    kernels::xmpf_fuse(pxm.data(), t[0].present ? t[0].p_hat.data() : nullptr,
+                       t[0].present ? t[0].w_hat.data() : nullptr, t[1].p_hat.data(), t[1].w_hat.data(), n, K_,
+                       s_.no_xmpf);
   }
   IntTensor y = eval::argmax_rows(pxm);
   r.pseudo_label = y;
@@ -318,6 +309,7 @@ void ComacMethod::save_state(ag::Checkpoint& ck) const {
     ck.put_long(p + ".heads", mod_[m].queues.heads());
     ck.put_long(p + ".sums", mod_[m].queues.sums_bits());
     ck.put(p + ".centroids", mod_[m].centroids);
+    ck.put(p + ".bank", mod_[m].bank);
   }
   LongTensor st = LongTensor::empty({7});
   auto rs = rng_.state();
@@ -340,6 +332,7 @@ void ComacMethod::load_state(const ag::Checkpoint& ck) {
     const std::string p = m == 0 ? "cmq2d" : "cmq3d";
     mod_[m].queues.load(ck.get(p + ".features"), ck.get_long(p + ".heads"), ck.get_long(p + ".sums"));
     mod_[m].centroids.copy_from(ck.get(p + ".centroids", mod_[m].centroids.shape()));
+    mod_[m].bank.copy_from(ck.get(p + ".bank", mod_[m].bank.shape()));
   }
   const LongTensor& st = ck.get_long("comac.counters");
   rng_.set_state({(uint64_t)st[0], (uint64_t)st[1], (uint64_t)st[2], (uint64_t)st[3]});

@@ -1,0 +1,62 @@
+// Tiny source models and synthetic frames for method tests (no simulator, no pre-training).
+#pragma once
+#include "comac/data/frame.h"
+#include "comac/models/source_model.h"
+#include "comac/train/source_stats.h"
+#include "tensor/random.h"
+
+namespace comac::test {
+
+inline models::Preset tiny_preset() {
+  json::Value doc = json::parse(R"({
+    "name": "tiny", "classes": "s2s",
+    "net2d": {"widths": [4, 8, 8, 8], "blocks": [1, 1, 1, 1], "dropout": 0.0},
+    "net3d": {"m": 4, "levels": 3, "scale": 4},
+    "pretrain": {"iterations": 1}
+  })");
+  return models::parse_preset(doc, "tiny preset");
+}
+
+// A frame of random image, points in a 20 m box ahead, random pixels and labels.
+inline data::Frame random_frame(Rng& rng, int64_t n = 300, int64_t h = 24, int64_t w = 40, bool image = true) {
+  data::Frame f;
+  f.height = h;
+  f.width = w;
+  f.sequence = "seq";
+  if (image) {
+    f.image = Tensor::empty({3, h, w});
+    for (int64_t i = 0; i < f.image.numel(); ++i) f.image[i] = rng.uniform();
+  }
+  f.points = Tensor::empty({n, 4});
+  f.pixels = IntTensor::empty({n, 2});
+  f.labels = IntTensor::empty({n});
+  for (int64_t i = 0; i < n; ++i) {
+    f.points[i * 4] = rng.uniform(2, 20);
+    f.points[i * 4 + 1] = rng.uniform(-8, 8);
+    f.points[i * 4 + 2] = rng.uniform(-2, 3);
+    f.points[i * 4 + 3] = rng.uniform();
+    f.pixels[2 * i] = static_cast<int32_t>(rng.below(h));
+    f.pixels[2 * i + 1] = static_cast<int32_t>(rng.below(w));
+    f.labels[i] = static_cast<int32_t>(rng.below(11));
+  }
+  return f;
+}
+
+// A tiny source model with statistics computed from its own features on random frames.
+inline models::SourceModel tiny_source(uint64_t seed = 1) {
+  models::SourceModel m = models::SourceModel::create(tiny_preset(), seed);
+  Rng rng(seed + 100);
+  train::ClassStatsAccumulator a2(11, m.net2d->feature_dim()), a3(11, m.net3d->feature_dim());
+  m.net2d->set_norm_mode(ag::NormMode::BatchStats);
+  m.net3d->set_norm_mode(ag::NormMode::BatchStats);
+  for (int i = 0; i < 3; ++i) {
+    data::Frame f = random_frame(rng);
+    a2.add(m.net2d->forward(f.image, f.pixels).features.value(), f.labels);
+    a3.add(m.net3d->forward(f.points).features.value(), f.labels);
+  }
+  m.stats2d = a2.finish();
+  m.stats3d = a3.finish();
+  return m;
+}
+
+}  // namespace comac::test

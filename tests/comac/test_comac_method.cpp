@@ -1,0 +1,174 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "autograd/tape.h"
+#include "comac/methods/comac/comac_method.h"
+#include "kernels/elementwise.h"
+#include "tests/comac/method_fixtures.h"
+#include "tests/support/test_support.h"
+
+using namespace comac;
+using namespace comac::methods;
+
+namespace {
+ComacSettings small_settings() {
+  ComacSettings s;
+  s.n_q = 32;
+  s.n_enq = 8;
+  s.tau_cf = 0.0;  // random nets are never confident; take the top points of each class
+  s.lr = 1e-3;
+  s.resize = {0.5, 0.75};
+  s.rotate = {90, 180};
+  return s;
+}
+bool finite(const Tensor& t) { return !t.defined() || kernels::count_nonfinite(t.data(), t.numel()) == 0; }
+std::vector<Tensor> snapshot(const ag::Module& m) {
+  std::vector<Tensor> v;
+  for (auto& np : m.named_parameters()) v.push_back(np.param->value().clone());
+  return v;
+}
+}  // namespace
+
+TEST(ComacMethod, StepsStayFiniteUpdateStudentAndFollowEma) {
+  models::SourceModel src = test::tiny_source();
+  ComacSettings s = small_settings();
+  s.lambda_s = 0.9;
+  ComacMethod m(src, s, 7);
+  Rng rng(3);
+  for (int it = 0; it < 4; ++it) {
+    data::Frame f = test::random_frame(rng);
+    FrameResult r = m.step(f);
+    ag::tape().reset();
+    ASSERT_EQ(r.prob2d.shape(), Shape({300, 11}));
+    ASSERT_EQ(r.prob3d.shape(), Shape({300, 11}));
+    ASSERT_EQ(r.pseudo_label.numel(), 300);
+    EXPECT_TRUE(finite(r.prob2d) && finite(r.prob3d));
+    EXPECT_TRUE(std::isfinite(r.loss));
+    EXPECT_TRUE(r.updated);
+    for (int64_t i = 0; i < 300; ++i) ASSERT_TRUE(r.pseudo_label[i] >= 0 && r.pseudo_label[i] < 11);
+  }
+  EXPECT_EQ(m.skipped_updates(), 0);
+  EXPECT_EQ(m.restores() + m.enqueues(), 2 * 4);  // one queue decision per modality and step
+}
+
+TEST(ComacMethod, TeacherIsTheEmaOfTheStudent) {
+  // With lambda_s = 0 the teacher becomes the student after every step: its prediction on the
+  // next frame must equal the student's own (predict = student) on that frame.
+  models::SourceModel src = test::tiny_source(2);
+  ComacSettings s = small_settings();
+  s.lambda_s = 0.0;
+  ComacSettings s2 = s;
+  s2.predict = "student";
+  ComacMethod a(src, s, 1), b(src, s2, 1);
+  Rng r1(5), r2(5);
+  data::Frame f1 = test::random_frame(r1), f2 = test::random_frame(r1);
+  a.step(f1);
+  ag::tape().reset();
+  b.step(f1);
+  ag::tape().reset();
+  FrameResult ra = a.step(f2), rb = b.step(f2);
+  ag::tape().reset();
+  EXPECT_LE(test::max_abs_diff(ra.prob3d, rb.prob3d), 1e-6);
+  EXPECT_LE(test::max_abs_diff(ra.prob2d, rb.prob2d), 1e-6);
+}
+
+TEST(ComacMethod, RestoreProbabilityAndNoUpdateDriveTheQueues) {
+  models::SourceModel src = test::tiny_source(3);
+  Rng rng(4);
+  data::Frame f = test::random_frame(rng);
+  {
+    ComacSettings s = small_settings();
+    s.p_rs = 1.0;  // always restore: queues hold only pseudo-source rows
+    ComacMethod m(src, s, 1);
+    m.step(f);
+    ag::tape().reset();
+    EXPECT_EQ(m.restores(), 2);
+    EXPECT_EQ(m.enqueues(), 0);
+  }
+  {
+    ComacSettings s = small_settings();
+    s.no_update = true;  // queues and centroids stay the source ones
+    ComacMethod m(src, s, 1);
+    Tensor q0 = m.queues(1).features().clone(), c0 = m.centroids(1).clone();
+    m.step(f);
+    ag::tape().reset();
+    EXPECT_TRUE(test::bitwise_equal(m.queues(1).features(), q0));
+    EXPECT_TRUE(test::bitwise_equal(m.centroids(1), c0));
+  }
+  {
+    ComacSettings s = small_settings();
+    s.p_rs = 0.0;  // always enqueue the student's confident target features
+    ComacMethod m(src, s, 1);
+    Tensor q0 = m.queues(1).features().clone();
+    m.step(f);
+    ag::tape().reset();
+    EXPECT_EQ(m.enqueues(), 2);
+    EXPECT_FALSE(test::bitwise_equal(m.queues(1).features(), q0));
+    // Every enqueued row is a unit vector (normalised student features).
+    const auto& q = m.queues(1);
+    for (int64_t k = 0; k < 11; ++k) {
+      const int64_t head = q.heads()[k];
+      for (int64_t r = 0; r < head; ++r) {
+        double n2 = 0;
+        for (int64_t j = 0; j < q.dim(); ++j) {
+          float v = q.features()[(k * q.length() + r) * q.dim() + j];
+          n2 += v * v;
+        }
+        EXPECT_NEAR(n2, 1.0, 1e-4) << "class " << k << " row " << r;
+      }
+    }
+  }
+}
+
+TEST(ComacMethod, GuardsEmptyFramesMissingCameraAndBlackImage) {
+  models::SourceModel src = test::tiny_source(4);
+  ComacMethod m(src, small_settings(), 1);
+  Rng rng(6);
+  data::Frame empty = test::random_frame(rng, 0);
+  FrameResult r = m.step(empty);
+  EXPECT_EQ(r.prob3d.size(0), 0);
+  EXPECT_FALSE(r.updated);
+  data::Frame nocam = test::random_frame(rng, 200, 24, 40, false);
+  r = m.step(nocam);
+  ag::tape().reset();
+  EXPECT_FALSE(r.prob2d.defined());
+  EXPECT_EQ(r.prob3d.size(0), 200);
+  EXPECT_TRUE(finite(r.prob3d));
+  data::Frame black = test::random_frame(rng, 200);
+  black.image.zero();
+  r = m.step(black);
+  ag::tape().reset();
+  EXPECT_TRUE(finite(r.prob2d) && finite(r.prob3d));
+  EXPECT_TRUE(std::isfinite(r.loss));
+}
+
+TEST(ComacMethod, StateRoundTripContinuesBitIdentically) {
+  models::SourceModel src = test::tiny_source(5);
+  ComacSettings s = small_settings();
+  s.p_rs = 0.5;
+  ComacMethod a(src, s, 9);
+  Rng rng(8);
+  std::vector<data::Frame> frames;
+  for (int i = 0; i < 4; ++i) frames.push_back(test::random_frame(rng));
+  for (int i = 0; i < 2; ++i) {
+    a.step(frames[i]);
+    ag::tape().reset();
+  }
+  ag::Checkpoint ck;
+  a.save_state(ck);
+  std::string dir = test::temp_dir("comac-state");
+  ck.save(dir + "/state.ckpt");
+  ComacMethod b(src, s, 12345);  // another seed: everything must come from the state
+  b.load_state(ag::Checkpoint::load(dir + "/state.ckpt"));
+  for (int i = 2; i < 4; ++i) {
+    FrameResult ra = a.step(frames[i]);
+    ag::tape().reset();
+    FrameResult rb = b.step(frames[i]);
+    ag::tape().reset();
+    EXPECT_TRUE(test::bitwise_equal(ra.prob2d, rb.prob2d));
+    EXPECT_TRUE(test::bitwise_equal(ra.prob3d, rb.prob3d));
+    EXPECT_EQ(ra.loss, rb.loss);
+  }
+  EXPECT_TRUE(test::bitwise_equal(a.queues(0).features(), b.queues(0).features()));
+}
