@@ -1,9 +1,11 @@
 #include "comac/cli/adapt_common.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
 #include "autograd/checkpoint.h"
+#include "comac/eval/plot.h"
 #include "comac/methods/method.h"
 
 namespace comac::cli {
@@ -51,8 +53,9 @@ data::Stream target_stream(const models::Preset& p, const std::string& bench, bo
   return data::Stream(data::builtin_stream(bench, "train"), o);
 }
 
-methods::RunResult run_with_progress(const std::string& method, const models::SourceModel& source,
-                                     data::Stream& stream, uint64_t seed, bool e_test) {
+methods::RunResult run_with_progress(
+    const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,
+    const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame) {
   const json::Value settings = source.preset.adapt.is_object() && source.preset.adapt.has(method)
                                    ? source.preset.adapt.at(method)
                                    : json::Value();
@@ -60,6 +63,7 @@ methods::RunResult run_with_progress(const std::string& method, const models::So
   std::unique_ptr<Progress> bar;
   methods::RunOptions opt;
   opt.e_test = e_test;
+  opt.on_frame = on_frame;
   opt.progress = [&](const methods::RunProgress& p) {
     char s[128];
     std::snprintf(s, sizeof s, "mIoU %.1f  %s/frame", 100 * p.running_miou, format_ms(p.ms_per_frame).c_str());
@@ -85,6 +89,29 @@ void write_results(const std::string& dir, const std::string& stem, const std::v
   json::write_file(dir + "/" + stem + ".json", v);
   ag::write_file_atomic(dir + "/" + stem + ".csv", methods::table1_csv(rows));
   ag::write_file_atomic(dir + "/" + stem + ".md", methods::table1_markdown(rows));
+}
+
+}  // namespace comac::cli
+
+namespace comac::cli {
+
+void write_miou_plot(const std::string& path, const std::vector<methods::RunResult>& rows, const std::string& title) {
+  eval::LineChart c;
+  c.title = title;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    eval::Series s;
+    s.name = rows[i].method;
+    for (double v : rows[i].frame_miou) s.values.push_back(std::isnan(v) ? NAN : 100.0 * v);
+    s.colour = eval::series_colour(i);
+    c.series.push_back(s);
+  }
+  if (!rows.empty()) {
+    const auto& seqs = rows.front().frame_sequence;
+    for (size_t i = 0; i < seqs.size(); ++i)
+      if (i == 0 || seqs[i] != seqs[i - 1]) c.marks.push_back({static_cast<int64_t>(i), seqs[i]});
+    c.smooth = std::max<int>(3, static_cast<int>(seqs.size() / 60));
+  }
+  data::write_png_rgb8(path, eval::render_line_chart(c));
 }
 
 }  // namespace comac::cli

@@ -16,8 +16,11 @@ void apply_overrides(json::Value& root, const std::string& spec);
 // The target stream of a benchmark at the checkpoint preset's camera and frame count.
 data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames);
 // Runs one method with a progress line per sequence; returns its result.
-methods::RunResult run_with_progress(const std::string& method, const models::SourceModel& source,
-                                     data::Stream& stream, uint64_t seed, bool e_test);
+methods::RunResult run_with_progress(
+    const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,
+    const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame = nullptr);
+// The mIoU-over-time chart of several runs (xM, per frame, smoothed), sequence starts marked.
+void write_miou_plot(const std::string& path, const std::vector<methods::RunResult>& rows, const std::string& title);
 // Writes <dir>/<stem>.json, .csv and .md for a set of results.
 void write_results(const std::string& dir, const std::string& stem, const std::vector<methods::RunResult>& rows,
                    const data::ClassSet& classes, const json::Value& meta);

@@ -73,6 +73,7 @@ RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt
     FrameResult fr = method.step(f);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
     ag::tape().reset();
+    if (opt.on_frame) opt.on_frame(f, fr);
     eval::SequenceScores& sc = res.sequences.back();
     eval::score_frame(sc.scores, fr.prob2d, fr.prob3d, f.labels);
     if (fr.pseudo_label.defined() && fr.pseudo_label.numel() == f.labels.numel())

@@ -24,6 +24,8 @@ struct RunProgress {
 struct RunOptions {
   bool e_test = false;  // also re-score every sequence at its end (needs a second pass over it)
   std::function<void(const RunProgress&)> progress;
+  // Called after every step with the frame and what the method returned (pictures, probes).
+  std::function<void(const data::Frame&, const FrameResult&)> on_frame;
 };
 
 struct RunResult {

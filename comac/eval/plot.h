@@ -1,0 +1,37 @@
+// Pictures a person would rather look at than read: line charts of mIoU over time (one line
+// per method, smoothed, sequence boundaries marked) and side-by-side prediction panels.
+// Drawn on a plain RGB canvas with a built-in 5x7 font, written as PNG.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "comac/data/classes.h"
+#include "comac/data/frame.h"
+#include "comac/data/io/png.h"
+
+namespace comac::eval {
+
+struct Series {
+  std::string name;
+  std::vector<double> values;  // one per frame, NaN for none
+  data::Rgb8 colour;
+};
+
+struct LineChart {
+  std::string title, y_label = "mIoU %";
+  std::vector<Series> series;
+  std::vector<std::pair<int64_t, std::string>> marks;  // (frame index, label) at sequence starts
+  int smooth = 5;  // moving average window (frames)
+  int width = 960, height = 420;
+  double y_min = 0, y_max = 100;
+};
+
+data::Rgb8Image render_line_chart(const LineChart& chart);
+// Panels side by side (same height), each with a caption above it.
+data::Rgb8Image hstack_panels(const std::vector<data::Rgb8Image>& panels, const std::vector<std::string>& captions);
+// Text onto an image at (x, y), scale 1 = 5x7 pixels per glyph (lower case drawn as upper).
+void draw_text(data::Rgb8Image& img, int64_t x, int64_t y, const std::string& text, data::Rgb8 colour, int scale = 1);
+// A colour for series i (distinct for the first 12).
+data::Rgb8 series_colour(size_t i);
+
+}  // namespace comac::eval
