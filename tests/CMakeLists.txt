@@ -32,3 +32,10 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
   comac_add_test_suite(autograd comac_autograd)
   comac_add_test_suite(comac comac_lib)
 endif()
+
+# The library installs as a CMake package that another project can find_package() and link.
+if(COMAC_TEST_SCOPE STREQUAL "all")
+  add_test(NAME InstallAndFindPackage
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/install)
+  set_tests_properties(InstallAndFindPackage PROPERTIES LABELS install)
+endif()
