@@ -10,6 +10,23 @@
 
 namespace comac::cli {
 
+std::string command_line(int argc, char** argv, const std::string& prefix) {
+  std::string s = prefix;
+  for (int i = 0; i < argc; ++i) s += std::string(" ") + argv[i];
+  return s;
+}
+
+std::string git_commit() {
+  FILE* p = ::popen("git rev-parse HEAD 2>/dev/null", "r");
+  if (!p) return "unknown";
+  char buf[64] = {0};
+  const bool ok = std::fgets(buf, sizeof buf, p) != nullptr;
+  ::pclose(p);
+  std::string s = ok ? buf : "";
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
+  return s.size() == 40 ? s : "unknown";
+}
+
 void apply_overrides(json::Value& root, const std::string& spec) {
   size_t start = 0;
   while (start < spec.size()) {

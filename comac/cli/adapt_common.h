@@ -11,6 +11,10 @@
 
 namespace comac::cli {
 
+// The command as typed (for results files): prefix + the words.
+std::string command_line(int argc, char** argv, const std::string& prefix);
+// The git commit of the working directory's repository, or "unknown".
+std::string git_commit();
 // "a.b=1,c.d=true": each value parsed as JSON when it parses, else taken as a string.
 void apply_overrides(json::Value& root, const std::string& spec);
 // The target stream of a benchmark at the checkpoint preset's camera and frame count.

@@ -19,6 +19,7 @@ int cmd_adapt(int argc, char** argv) {
       .option("set", "", "settings overrides, e.g. comac.p_rs=0.3,comac.tau_cf=0.5")
       .option("out", "", "folder for the JSON / CSV / Markdown results (default: runs/adapt-<bench>)")
       .option("seed", "1", "random seed of the methods")
+      .option("name", "", "file stem of the results (default: <bench>[-rev])")
       .option("threads", "", "threads (default: COMAC_THREADS or 2)")
       .flag("reverse", "play the sequences in reverse order (the paper's 'rev' rows)")
       .flag("etest", "also re-score every sequence at its end (E-Test)");
@@ -60,9 +61,10 @@ int cmd_adapt(int argc, char** argv) {
   meta["reverse"] = args.flag_set("reverse");
   meta["threads"] = static_cast<int64_t>(num_threads());
   meta["preset"] = models::preset_to_json(src.preset);
-  write_results(out, std::string(bench) + (args.flag_set("reverse") ? "-rev" : ""), rows,
-                data::class_set(src.preset.classes), meta);
-  std::printf("\nwrote %s/%s.{json,csv,md}\n", out.c_str(), (bench + (args.flag_set("reverse") ? "-rev" : "")).c_str());
+  const std::string stem = args.get("name").empty() ? bench + (args.flag_set("reverse") ? "-rev" : "") : args.get("name");
+  meta["command_line"] = command_line(argc, argv, "comac adapt");
+  write_results(out, stem, rows, data::class_set(src.preset.classes), meta);
+  std::printf("\nwrote %s/%s.{json,csv,md}\n", out.c_str(), stem.c_str());
   return 0;
 }
 

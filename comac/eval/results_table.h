@@ -1,0 +1,31 @@
+// The paper's Table 1 layout built from saved runs: one row per method (with its DA type),
+// one column per sequence, the average, best per column in bold (Markdown), plus a cost
+// column (ms per frame, peak memory). Rows come from the JSON each run writes, so a table
+// can be assembled from runs made at different times (and resumed).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "comac/util/json.h"
+
+namespace comac::eval {
+
+struct TableRow {
+  std::string label;  // e.g. "CoMAC", "TENT rev", "CoMAC w/o iMPA"
+  std::string type;   // TTA, MM-TTA, CTTA, MM-CTTA, or ""
+  std::vector<std::string> sequences;
+  std::vector<double> miou;  // per sequence, percent
+  double avg = 0, ms_per_frame = 0, peak_mb = 0;
+  std::vector<double> curve;  // per-frame xM mIoU (percent, NaN for none)
+  std::vector<std::string> curve_sequence;
+};
+
+// A row from the JSON of one run (methods::run_json); `label` and `type` are given.
+TableRow row_from_run_json(const json::Value& run, const std::string& label, const std::string& type);
+std::string table_markdown(const std::vector<TableRow>& rows, const std::string& caption = "");
+std::string table_csv(const std::vector<TableRow>& rows);
+json::Value table_json(const std::vector<TableRow>& rows);
+// The DA type of a method as the paper lists it.
+std::string method_type(const std::string& method);
+
+}  // namespace comac::eval
