@@ -5,15 +5,16 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
 jobs=${COMAC_BUILD_JOBS:-2}
-export COMAC_THREADS=${COMAC_THREADS:-2}
+# Tests run two at a time (-j2) with one thread each, so the two cores are never oversubscribed;
+# the tests that compare thread counts set theirs explicitly.
 
 echo "== native build (COMAC_NATIVE=ON): all tests"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCOMAC_NATIVE=ON >/dev/null
 cmake --build build -j"$jobs"
-(cd build && ctest --output-on-failure -j"$jobs" -LE soak)
+(cd build && COMAC_THREADS=1 ctest --output-on-failure -j"$jobs" -LE soak)
 
 echo "== portable build (COMAC_NATIVE=OFF): tensor and kernel tests"
 cmake -S . -B build-portable -G Ninja -DCMAKE_BUILD_TYPE=Release -DCOMAC_NATIVE=OFF \
       -DCOMAC_TEST_SCOPE=kernels -DCOMAC_BUILD_BENCH=OFF >/dev/null
 cmake --build build-portable -j"$jobs" --target test_tensor test_kernels
-(cd build-portable && ctest --output-on-failure -j"$jobs" -L 'tensor|kernels')
+(cd build-portable && COMAC_THREADS=1 ctest --output-on-failure -j"$jobs" -L 'tensor|kernels')

@@ -35,6 +35,13 @@ int num_threads() {
   return n;
 }
 
+int threads_for(int64_t work, int64_t min_per_thread) {
+  const int n = num_threads();
+  if (n == 1 || work < 2 * min_per_thread) return 1;
+  const int64_t k = work / min_per_thread;
+  return k < n ? static_cast<int>(k) : n;
+}
+
 void set_num_threads(int n) {
   COMAC_CHECK(n >= 1, "set_num_threads: ", n, " threads; need at least 1");
   g_threads.store(n, std::memory_order_relaxed);

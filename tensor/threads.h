@@ -1,10 +1,15 @@
 // Thread control. Every parallel region in comac asks num_threads(), so a run uses exactly
 // the count it was given (default 2, or COMAC_THREADS), whatever OMP_NUM_THREADS says.
 #pragma once
+#include <cstdint>
 
 namespace comac {
 
 int num_threads();
+// Threads for a parallel region over `work` units (elements, rows x columns, FLOP / 64 ...):
+// 1 below `min_per_thread` units per thread, so that tiny kernels never pay for waking a
+// thread (on a loaded machine one wake-up costs a scheduler slice, not microseconds).
+int threads_for(int64_t work, int64_t min_per_thread = 32768);
 // Sets the count for comac's own parallel regions and for Eigen's GEMM. n >= 1.
 void set_num_threads(int n);
 // Reads COMAC_THREADS (default 2); a value that is not a positive integer is a comac::Error.

@@ -132,6 +132,8 @@ Preset parse_preset(const json::Value& doc, const std::string& origin) {
     q.decay_at = t.numbers("decay_at", q.decay_at);
     q.source_frames_per_sequence = t.integer("source_frames_per_sequence", q.source_frames_per_sequence);
     q.val_frames_per_sequence = t.integer("val_frames_per_sequence", q.val_frames_per_sequence);
+    q.source_sequences = t.integer("source_sequences", q.source_sequences);
+    q.val_sequences = t.integer("val_sequences", q.val_sequences);
     pair(t, "crop", q.crop_w, q.crop_h);
     q.hflip = static_cast<float>(t.number("hflip", q.hflip));
     q.color_jitter = static_cast<float>(t.number("color_jitter", q.color_jitter));
@@ -196,6 +198,8 @@ json::Value preset_to_json(const Preset& p) {
   t["decay_at"] = d;
   t["source_frames_per_sequence"] = q.source_frames_per_sequence;
   t["val_frames_per_sequence"] = q.val_frames_per_sequence;
+  t["source_sequences"] = q.source_sequences;
+  t["val_sequences"] = q.val_sequences;
   t["crop"] = arr({q.crop_w, q.crop_h});
   t["hflip"] = static_cast<double>(q.hflip);
   t["color_jitter"] = static_cast<double>(q.color_jitter);

@@ -22,6 +22,7 @@ struct PretrainRecipe {
   std::vector<double> decay_at = {0.8, 0.9};  // fractions of iterations where lr /= 10
   int64_t source_frames_per_sequence = 60;    // frames taken from each sim-kitti train sequence
   int64_t val_frames_per_sequence = 40;
+  int64_t source_sequences = 0, val_sequences = 0;  // > 0: only the first of the sim-kitti splits
   int64_t crop_w = 480, crop_h = 302;         // xMUDA's bottom crop, at the source camera's scale
   float hflip = 0.5f, color_jitter = 0.4f;
   float rotation_noise = 0.1f, flip_y = 0.5f;

@@ -20,12 +20,15 @@ namespace comac::train {
 namespace {
 
 data::Stream source_stream(const models::Preset& p, const std::string& split, int64_t frames) {
+  data::StreamConfig cfg = data::builtin_stream("sim-kitti", split);
+  const int64_t keep = split == "train" ? p.pretrain.source_sequences : p.pretrain.val_sequences;
+  if (keep > 0 && keep < static_cast<int64_t>(cfg.sequences.size())) cfg.sequences.resize(static_cast<size_t>(keep));
   data::StreamOptions o;
   o.frames = frames;
   o.width = p.source_width;
   o.height = p.source_height;
   o.classes = p.classes;
-  return data::Stream(data::builtin_stream("sim-kitti", split), o);
+  return data::Stream(cfg, o);
 }
 
 // Random sampling over a stream without holding it all: a buffer of frames; each draw takes a

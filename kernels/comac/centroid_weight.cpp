@@ -23,7 +23,7 @@ void centroid_weight_forward(float* w, const float* z, const float* centroids, c
                              int64_t f, int64_t k) {
   check_classes(cls, n, k);
   const int64_t tiles = (n + kTile - 1) / kTile;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(n * k * f, 1 << 16)) schedule(static)
   for (int64_t t = 0; t < tiles; ++t) {
     Arena& arena = thread_arena();
     Arena::Scope scope(arena);

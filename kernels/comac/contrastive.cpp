@@ -60,7 +60,7 @@ double class_contrastive_forward_backward(float* da, float dloss, const float* a
     for (int64_t t = 0; t < f; ++t) qs[t] += q[j * f + t];
   }
   std::vector<double> block_loss(static_cast<size_t>(blocks), 0.0);
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(m * k * nq * f, 1 << 18)) schedule(static)
   for (int64_t b = 0; b < blocks; ++b) {
     Arena& arena = thread_arena();
     Arena::Scope scope(arena);
