@@ -45,7 +45,7 @@ find_package(PNG REQUIRED)
 
 # Flags every comac target shares (kept off the exported interface except the arch flag).
 add_library(comac_build_flags INTERFACE)
-target_compile_options(comac_build_flags INTERFACE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized ${COMAC_ARCH_FLAGS})
+target_compile_options(comac_build_flags INTERFACE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-restrict ${COMAC_ARCH_FLAGS})
 if(COMAC_SANITIZE)
   target_compile_options(comac_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(comac_build_flags INTERFACE -fsanitize=address,undefined)

@@ -14,7 +14,8 @@ inline float fast_exp(float x) {
   const float kLog2e = 1.44269504088896341f;
   const float kLn2Hi = 0.693145751953125f, kLn2Lo = 1.428606765330187045e-06f;
   float xc = x < -87.0f ? -87.0f : (x > 88.0f ? 88.0f : x);
-  float n = __builtin_floorf(xc * kLog2e + 0.5f);
+  // Round to nearest by the 1.5 * 2^23 trick (a floor call would stop the vectoriser).
+  float n = (xc * kLog2e + 12582912.0f) - 12582912.0f;
   float r = xc - n * kLn2Hi - n * kLn2Lo;
   // e^r, Taylor/minimax degree 6 on [-0.347, 0.347]
   float p = 1.0f / 720.0f;
@@ -33,22 +34,17 @@ inline float fast_exp(float x) {
   return x != x ? x : y;
 }
 
-// x[j] <- exp(x[j] - shift) in place; returns the sum. Sixteen independent partial sums
-// (added in a fixed order) let the loop vectorise without -ffast-math reassociation.
-inline double exp_shift_sum(float* x, int64_t n, float shift) {
+// x[j] <- exp(x[j] - shift) in place; returns the sum. The map and the sum are separate
+// plain loops (both vectorise); the sum keeps sixteen partials added in a fixed order, so the
+// loop vectorises without -ffast-math reassociation and the result is deterministic.
+inline double exp_shift_sum(float* __restrict x, int64_t n, float shift) {
+  for (int64_t j = 0; j < n; ++j) x[j] = fast_exp(x[j] - shift);
   float part[16] = {};
   int64_t j = 0;
   for (; j + 16 <= n; j += 16)
-    for (int l = 0; l < 16; ++l) {
-      const float e = fast_exp(x[j + l] - shift);
-      x[j + l] = e;
-      part[l] += e;
-    }
+    for (int l = 0; l < 16; ++l) part[l] += x[j + l];
   double s = 0.0;
-  for (; j < n; ++j) {
-    x[j] = fast_exp(x[j] - shift);
-    s += x[j];
-  }
+  for (; j < n; ++j) s += x[j];
   for (int l = 0; l < 16; ++l) s += part[l];
   return s;
 }

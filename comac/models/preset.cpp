@@ -31,7 +31,10 @@ const char* kPaper = R"({
 // must take <= 100 ms. So: the source camera at half KITTI size (620 x 188) with xMUDA's crop
 // at half scale (240 x 151); targets at 240 x 151; a narrow ResNet-18-like 2D net (one block
 // per stage, widths 16..128: ~1.2 GFLOP per forward); a UNetSCN with m = 8 and 5 levels on
-// 10 cm voxels (scale 10: a fourth of the 5 cm voxels); 2,400 iterations of batch 2.
+// 10 cm voxels (scale 10: a fourth of the 5 cm voxels); 2,400 iterations of batch 2. CoMAC at
+// this size: the queues scaled with the points per frame (about 5k in view, a fourth of the
+// paper's 20k: N_q 1024, N_enq 50) and fewer views than the paper's 4 x 5 (2 resizes, 3
+// rotations; its Table 2 finds the 3D views matter most), so that a frame fits in 100 ms.
 const char* kEmbedded = R"({
   "name": "embedded",
   "classes": "s2s",
@@ -45,7 +48,7 @@ const char* kEmbedded = R"({
                "crop": [240, 151], "hflip": 0.5, "color_jitter": 0.4,
                "rotation_noise": 0.1, "flip_y": 0.5, "rotate_z": true, "translate": true,
                "checkpoint_every": 400, "seed": 1},
-  "adapt": {}
+  "adapt": {"comac": {"n_q": 1024, "n_enq": 50, "resize": [0.5, 0.75], "rotate": [90, 180, 270]}}
 })";
 
 const std::map<std::string, const char*>& builtins() {
@@ -141,6 +144,7 @@ Preset parse_preset(const json::Value& doc, const std::string& origin) {
     q.flip_y = static_cast<float>(t.number("flip_y", q.flip_y));
     q.rotate_z = t.boolean("rotate_z", q.rotate_z);
     q.translate = t.boolean("translate", q.translate);
+    q.class_weights = t.boolean("class_weights", q.class_weights);
     q.checkpoint_every = t.integer("checkpoint_every", q.checkpoint_every);
     q.seed = static_cast<uint64_t>(t.integer("seed", static_cast<int64_t>(q.seed)));
     COMAC_CHECK(q.iterations >= 1 && q.batch >= 1 && q.lr > 0, origin,
@@ -207,6 +211,7 @@ json::Value preset_to_json(const Preset& p) {
   t["flip_y"] = static_cast<double>(q.flip_y);
   t["rotate_z"] = q.rotate_z;
   t["translate"] = q.translate;
+  t["class_weights"] = q.class_weights;
   t["checkpoint_every"] = q.checkpoint_every;
   t["seed"] = static_cast<int64_t>(q.seed);
   v["adapt"] = p.adapt;

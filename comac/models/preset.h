@@ -27,6 +27,7 @@ struct PretrainRecipe {
   float hflip = 0.5f, color_jitter = 0.4f;
   float rotation_noise = 0.1f, flip_y = 0.5f;
   bool rotate_z = true, translate = true;
+  bool class_weights = true;  // xMUDA's log-inverse-frequency weights in the cross-entropy
   int64_t checkpoint_every = 1000;
   uint64_t seed = 1;
 };

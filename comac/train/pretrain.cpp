@@ -39,6 +39,7 @@ class ShuffleBuffer {
     buf_.resize(size);
     for (auto& f : buf_) pull(f);
   }
+  const std::vector<data::Frame>& frames() const { return buf_; }
   data::Frame draw() {
     size_t i = rng_.below(buf_.size());
     data::Frame out = std::move(buf_[i]);
@@ -59,6 +60,29 @@ class ShuffleBuffer {
   Rng& rng_;
   std::vector<data::Frame> buf_;
 };
+
+// xMUDA's class weights: log(5 N / n_c), divided by their minimum (rare classes weigh more);
+// counted on the frames at hand, a class never seen gets the largest weight.
+Tensor class_weights(const std::vector<data::Frame>& frames, int64_t classes) {
+  std::vector<double> n(static_cast<size_t>(classes), 0.0);
+  double total = 0;
+  for (const data::Frame& f : frames)
+    for (int64_t i = 0; i < f.labels.numel(); ++i)
+      if (f.labels[i] >= 0) {
+        n[f.labels[i]]++;
+        total++;
+      }
+  Tensor w = Tensor::empty({classes});
+  double lo = INFINITY, hi = 0;
+  for (int64_t c = 0; c < classes; ++c)
+    if (n[c] > 0) {
+      w[c] = static_cast<float>(std::log(5.0 * total / n[c]));
+      lo = std::min<double>(lo, w[c]);
+      hi = std::max<double>(hi, w[c]);
+    }
+  for (int64_t c = 0; c < classes; ++c) w[c] = n[c] > 0 ? static_cast<float>(w[c] / lo) : static_cast<float>(hi / lo);
+  return w;
+}
 
 double lr_at(const models::PretrainRecipe& r, int64_t it, int64_t total) {
   double lr = r.lr;
@@ -126,6 +150,7 @@ PretrainResult pretrain(const models::Preset& preset, const PretrainOptions& opt
 
   data::Stream train = source_stream(preset, "train", r.source_frames_per_sequence);
   ShuffleBuffer buffer(train, static_cast<size_t>(std::max<int64_t>(1, opt.shuffle_buffer)), data_rng);
+  const Tensor weights = r.class_weights ? class_weights(buffer.frames(), preset.net2d.classes) : Tensor();
   Augment2D a2{.crop_w = r.crop_w, .crop_h = r.crop_h, .hflip = r.hflip, .jitter = r.color_jitter};
   Augment3D a3{.rotation_noise = r.rotation_noise, .flip_y = r.flip_y, .rotate_z = r.rotate_z,
                .translate = r.translate};
@@ -146,13 +171,13 @@ PretrainResult pretrain(const models::Preset& preset, const PretrainOptions& opt
       data::Frame f = augment_frame_2d(buffer.draw(), a2, aug_rng);
       if (f.num_points() == 0) continue;
       const float inv_b = 1.0f / static_cast<float>(r.batch);
-      ag::Var loss2 = ag::scale(ag::cross_entropy(m.net2d->forward(f.image, f.pixels).logits, f.labels), inv_b);
+      ag::Var loss2 = ag::scale(ag::cross_entropy(m.net2d->forward(f.image, f.pixels).logits, f.labels, weights), inv_b);
       ag::tape().backward(loss2);
       Tensor pts = augment_points(f.points, a3, aug_rng);
       float offset[3] = {0, 0, 0};
       if (a3.translate)
         random_offset(offset, pts, preset.net3d.scn.voxelize.scale, preset.net3d.scn.voxelize.full_scale, aug_rng);
-      ag::Var loss3 = ag::scale(ag::cross_entropy(m.net3d->forward(pts, offset).logits, f.labels), inv_b);
+      ag::Var loss3 = ag::scale(ag::cross_entropy(m.net3d->forward(pts, offset).logits, f.labels, weights), inv_b);
       ag::tape().backward(loss3);
       l2 += loss2.value()[0];
       l3 += loss3.value()[0];

@@ -54,11 +54,19 @@ double class_contrastive_forward_backward(float* da, float dloss, const float* a
   // positive mean), in double, in a fixed order.
   double qmax = 0.0;
   std::vector<double> qsum(static_cast<size_t>(k * f), 0.0);
-  for (int64_t j = 0; j < k * nq; ++j) {
-    qmax = std::max(qmax, row_norm(q + j * f, f));
-    double* qs = qsum.data() + (j / nq) * f;
-    for (int64_t t = 0; t < f; ++t) qs[t] += q[j * f + t];
+  for (int64_t c = 0; c < k; ++c) {
+    double* qs = qsum.data() + c * f;
+    for (int64_t j = c * nq; j < (c + 1) * nq; ++j) {
+      const float* row = q + j * f;
+      float n2 = 0.0f;
+      for (int64_t t = 0; t < f; ++t) {
+        n2 += row[t] * row[t];
+        qs[t] += row[t];
+      }
+      qmax = std::max(qmax, static_cast<double>(n2));
+    }
   }
+  qmax = std::sqrt(qmax) * (1.0 + 1e-6);  // a bound: float rounding of the norms is covered
   std::vector<double> block_loss(static_cast<size_t>(blocks), 0.0);
 #pragma omp parallel for num_threads(comac::threads_for(m * k * nq * f, 1 << 18)) schedule(static)
   for (int64_t b = 0; b < blocks; ++b) {
