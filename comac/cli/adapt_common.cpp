@@ -57,6 +57,17 @@ void apply_overrides(json::Value& root, const std::string& spec) {
   }
 }
 
+models::SourceModel load_source_for_adapt(const std::string& path) {
+  models::SourceModel m = models::SourceModel::load(path);
+  std::string base = m.preset.name;
+  for (const char* suffix : {"-s2s", "-s2w"})
+    if (base.size() > 4 && base.compare(base.size() - 4, 4, suffix) == 0) base.resize(base.size() - 4);
+  for (const std::string& b : models::builtin_preset_names())
+    if (b == base) m.preset.adapt = models::load_preset(b).adapt;
+  if (!m.preset.adapt.is_object()) m.preset.adapt = json::Value::object();
+  return m;
+}
+
 data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames) {
   COMAC_CHECK(bench == "s2s" || bench == "s2w", "--bench '", bench, "': adaptation runs on s2s or s2w");
   COMAC_CHECK(bench == p.classes, "--bench ", bench, " needs a source model trained for its classes; this one was "

@@ -17,6 +17,10 @@ std::string command_line(int argc, char** argv, const std::string& prefix);
 std::string git_commit();
 // "a.b=1,c.d=true": each value parsed as JSON when it parses, else taken as a string.
 void apply_overrides(json::Value& root, const std::string& spec);
+// Loads a source checkpoint for adaptation. The adaptation settings come from the current
+// built-in preset of the same name when there is one (so improved defaults reach old
+// checkpoints), else from the checkpoint's own preset.
+models::SourceModel load_source_for_adapt(const std::string& path);
 // The target stream of a benchmark at the checkpoint preset's camera and frame count.
 data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames);
 // Runs one method with a progress line per sequence; returns its result.

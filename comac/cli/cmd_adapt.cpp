@@ -26,8 +26,7 @@ int cmd_adapt(int argc, char** argv) {
   if (!args.parse(argc, argv)) return 0;
   if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
   COMAC_CHECK(!args.get("ckpt").empty(), "comac adapt: --ckpt FILE is required");
-  models::SourceModel src = models::SourceModel::load(args.get("ckpt"));
-  if (!src.preset.adapt.is_object()) src.preset.adapt = json::Value::object();
+  models::SourceModel src = load_source_for_adapt(args.get("ckpt"));
   apply_overrides(src.preset.adapt, args.get("set"));
   const std::string bench = args.get("bench");
   data::Stream stream = target_stream(src.preset, bench, args.flag_set("reverse"), args.get_int("frames"));
