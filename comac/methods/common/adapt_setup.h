@@ -1,0 +1,29 @@
+// Setting up the networks a test-time method works with, shared by the baselines: which
+// parameters adapt ("all" or the norm layers' affine "bn"), BN on the current frame's
+// statistics (batch 1 at test time, as CoMAC), dropout off, frozen copies (teachers, anchors).
+#pragma once
+#include <string>
+
+#include "autograd/nn/module.h"
+#include "comac/models/source_model.h"
+
+namespace comac::methods {
+
+// "all" | "bn" (the norm layers' affine parameters); anything else is an error naming `where`.
+ag::ParamGroup parse_param_group(const std::string& s, const std::string& where);
+const char* param_group_name(ag::ParamGroup g);
+
+// Both networks: BN on batch statistics, no dropout, `group` takes gradients (the rest frozen).
+void prepare_adapted(models::SourceModel& m, ag::ParamGroup group);
+// Both networks: BN on batch statistics (or running ones with `eval_norm`), no dropout, no
+// parameter takes a gradient.
+void prepare_frozen(models::SourceModel& m, bool eval_norm = false);
+
+// teacher <- lambda * teacher + (1 - lambda) * student over the parameters that take
+// gradients in the student, matched by name. The others (and the BN running statistics, which
+// batch-statistics mode never changes) stay bit-identical: blending two equal values in float
+// could move them by an ulp.
+void ema_update_trainable(ag::Module& teacher, const ag::Module& student, float lambda);
+void ema_update_trainable(models::SourceModel& teacher, const models::SourceModel& student, float lambda);
+
+}  // namespace comac::methods

@@ -1,0 +1,38 @@
+#include "comac/methods/common/modal_forward.h"
+
+#include "autograd/ops/basic.h"
+#include "comac/eval/segment_eval.h"
+
+namespace comac::methods {
+
+ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f) {
+  ModalOutputs o;
+  if (f.image.defined()) {
+    o.out[k2D] = model.net2d->forward(f.image, f.pixels);
+    o.present[k2D] = true;
+  }
+  o.out[k3D] = model.net3d->forward(f.points);
+  o.present[k3D] = true;
+  return o;
+}
+
+void set_probabilities(FrameResult& r, const ModalOutputs& o) {
+  if (o.present[k2D]) r.prob2d = eval::softmax_rows(o.logits(k2D).value());
+  if (o.present[k3D]) r.prob3d = eval::softmax_rows(o.logits(k3D).value());
+}
+
+FrameResult empty_result(int64_t classes) {
+  FrameResult r;
+  r.prob2d = Tensor::empty({0, classes});
+  r.prob3d = Tensor::empty({0, classes});
+  r.pseudo_label = IntTensor::empty({0});
+  return r;
+}
+
+ag::Var sum_losses(const ag::Var& a, const ag::Var& b) {
+  if (!a.defined()) return b;
+  if (!b.defined()) return a;
+  return ag::add(a, b);
+}
+
+}  // namespace comac::methods

@@ -1,0 +1,66 @@
+#include "comac/methods/common/modal_optimizer.h"
+
+#include <cmath>
+
+#include "autograd/ops/basic.h"
+#include "autograd/tape.h"
+
+namespace comac::methods {
+
+ModalOptimizer::ModalOptimizer(models::SourceModel& student, ag::ParamGroup group, double lr) {
+  COMAC_CHECK(lr >= 0 && std::isfinite(lr), "learning rate ", lr, " must be finite and >= 0");
+  options_ = ag::AdamOptions{.lr = static_cast<float>(lr)};
+  opt_[0] = std::make_unique<ag::Adam>(student.net2d->parameters(group), options_);
+  opt_[1] = std::make_unique<ag::Adam>(student.net3d->parameters(group), options_);
+}
+
+void ModalOptimizer::add_parameters(int m, const std::vector<ag::Parameter*>& extra) {
+  COMAC_CHECK(opt_[m]->steps() == 0, "ModalOptimizer::add_parameters after ", opt_[m]->steps(), " steps");
+  std::vector<ag::Parameter*> all = opt_[m]->params();
+  all.insert(all.end(), extra.begin(), extra.end());
+  opt_[m] = std::make_unique<ag::Adam>(all, options_);
+}
+
+void ModalOptimizer::update(const ag::Var loss[2], FrameResult& r, int64_t& skipped, StageTimer& timer,
+                            const GradHook& hook) {
+  ag::Var total;
+  for (int m = 0; m < 2; ++m)
+    if (loss[m].defined()) total = total.defined() ? ag::add(total, loss[m]) : loss[m];
+  if (!total.defined()) return;  // nothing to learn from this frame
+  r.loss = total.value()[0];
+  auto skip = [&] {
+    ag::tape().reset();
+    r.skipped = true;
+    skipped++;
+  };
+  if (!std::isfinite(r.loss)) return skip();
+  {
+    StageTimer::Scope sc(timer, "backward");
+    for (auto& o : opt_) o->zero_grad();
+    if (total.requires_grad()) ag::tape().backward(total);
+    ag::tape().reset();
+  }
+  StageTimer::Scope sc(timer, "optimizer");
+  if (hook)
+    for (int m = 0; m < 2; ++m)
+      if (loss[m].defined()) r.loss += hook(m);
+  // All gradients are checked before any step, so a skip leaves both networks unchanged.
+  for (int m = 0; m < 2; ++m)
+    if (loss[m].defined() && !opt_[m]->gradients_finite()) return skip();
+  if (!std::isfinite(r.loss)) return skip();
+  for (int m = 0; m < 2; ++m)
+    if (loss[m].defined()) opt_[m]->step();
+  r.updated = true;
+}
+
+void ModalOptimizer::save(ag::Checkpoint& ck, const std::string& prefix) const {
+  ck.put_optimizer(prefix + ".adam2d", *opt_[0]);
+  ck.put_optimizer(prefix + ".adam3d", *opt_[1]);
+}
+
+void ModalOptimizer::load(const ag::Checkpoint& ck, const std::string& prefix) {
+  ck.load_optimizer(prefix + ".adam2d", *opt_[0]);
+  ck.load_optimizer(prefix + ".adam3d", *opt_[1]);
+}
+
+}  // namespace comac::methods

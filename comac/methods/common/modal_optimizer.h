@@ -1,0 +1,39 @@
+// The guarded update every gradient baseline ends its frame with: one Adam per modality over
+// a parameter group (so a modality without a loss this frame, e.g. the 2D net of a frame with
+// no camera or an EATA modality whose filters kept nothing, is not moved by its momentum),
+// one backward of the summed losses, then a step of each modality that had a loss. A
+// non-finite loss or any non-finite gradient changes nothing: the update is skipped and counted.
+#pragma once
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "autograd/optim/optimizer.h"
+#include "comac/methods/method.h"
+#include "comac/util/stage_timer.h"
+
+namespace comac::methods {
+
+class ModalOptimizer {
+ public:
+  ModalOptimizer(models::SourceModel& student, ag::ParamGroup group, double lr);
+
+  // Called between backward and the steps for each modality about to step: adds to its
+  // gradients (EATA's Fisher term) and returns the loss value it adds.
+  using GradHook = std::function<double(int modality)>;
+  // loss[m]: modality m's loss (undefined: none, that modality does not step). Fills r.loss,
+  // r.updated / r.skipped and counts a skipped update in `skipped`.
+  void update(const ag::Var loss[2], FrameResult& r, int64_t& skipped, StageTimer& timer, const GradHook& hook = {});
+
+  // Extends modality m's parameter list (xMUDA-pl's own second heads); only before a step.
+  void add_parameters(int m, const std::vector<ag::Parameter*>& extra);
+  ag::Adam& adam(int m) { return *opt_[m]; }
+  void save(ag::Checkpoint& ck, const std::string& prefix) const;
+  void load(const ag::Checkpoint& ck, const std::string& prefix);
+
+ private:
+  ag::AdamOptions options_;
+  std::unique_ptr<ag::Adam> opt_[2];
+};
+
+}  // namespace comac::methods

@@ -1,0 +1,61 @@
+// Pslabel: self-training on cross-modal pseudo-labels with the paper's per-class median-
+// confidence filter (appendix "TTA methods"), as AronCao49/Latte:latte/tta/tools/pslabel.py
+// runs it: an EMA teacher labels each frame with argmax(0.5 softmax(2D) + 0.5 softmax(3D)),
+// points below their class's median confidence (capped at 0.9, valeoai/xmuda's
+// refine_pseudo_labels) are ignored, and both students take one Adam step on
+// CE(2D, y) + CE(3D, y); then teacher <- EMA. The teacher's prediction (before the step) is
+// the one scored. Frames without a camera label from the 3D softmax alone.
+// Settings ("adapt.pslabel"; unknown keys are errors):
+//   lr          1.25e-5  Adam (CoMAC's rate for all parameters; the paper searched per method)
+//   params      "all"    | "bn" (the paper does not say; Latte's configs use "norm")
+//   labeller    "ema"    the EMA teacher labels and is scored (Latte) | "self": the student's
+//                        own pre-step forward labels and is scored (plain self-training)
+//   ema         0.99     teacher momentum (Latte passes 0.99)
+//   median_cap  0.9      threshold = min(class median, cap); 1 gives the paper's plain median
+#pragma once
+#include "comac/methods/common/adapted_model.h"
+#include "comac/methods/common/modal_forward.h"
+#include "comac/methods/method.h"
+
+namespace comac::methods {
+
+struct PslabelSettings {
+  double lr = 1.25e-5;
+  std::string params = "all";
+  std::string labeller = "ema";
+  double ema = 0.99;
+  double median_cap = 0.9;
+  // Reads (and checks) these keys from r; the caller finishes r.
+  void read(json::ConfigReader& r);
+  void write(json::Value& v) const;
+  static PslabelSettings from_json(const json::Value& v, const std::string& where);
+};
+
+class PslabelMethod : public Method {
+ public:
+  PslabelMethod(const models::SourceModel& source, const PslabelSettings& settings);
+  std::string name() const override { return "pslabel"; }
+  FrameResult step(const data::Frame& frame) override;
+  FrameResult predict(const data::Frame& frame) override;
+  void save_state(ag::Checkpoint& ck) const override;
+  void load_state(const ag::Checkpoint& ck) override;
+  json::Value settings() const override;
+  const models::SourceModel& student() const { return ts_.student.model; }
+  const models::SourceModel& teacher() const { return ts_.teacher; }
+
+ protected:
+  // xMUDA-pl adds its cross-modal term to the modalities' losses here.
+  virtual void add_losses(const ModalOutputs& student, ag::Var loss[2]) {
+    (void)student;
+    (void)loss;
+  }
+  virtual void save_extra(ag::Checkpoint&) const {}
+  virtual void load_extra(const ag::Checkpoint&) {}
+  virtual void write_settings(json::Value&) const {}
+
+  PslabelSettings s_;
+  TeacherStudent ts_;
+  int64_t frames_ = 0;
+};
+
+}  // namespace comac::methods

@@ -1,0 +1,68 @@
+#include "comac/methods/tent/tent_method.h"
+
+#include "autograd/ops/softmax.h"
+#include "autograd/tape.h"
+#include "comac/methods/common/modal_forward.h"
+#include "comac/methods/common/state_io.h"
+
+namespace comac::methods {
+
+TentSettings TentSettings::from_json(const json::Value& v, const std::string& where) {
+  TentSettings s;
+  if (v.is_null()) return s;
+  json::ConfigReader r(v, where);
+  s.lr = r.number("lr", s.lr);
+  r.finish();
+  return s;
+}
+
+json::Value TentSettings::to_json() const {
+  json::Value v = json::Value::object();
+  v["lr"] = lr;
+  v["params"] = "bn";
+  return v;
+}
+
+TentMethod::TentMethod(const models::SourceModel& source, const TentSettings& settings)
+    : s_(settings), m_(source, ag::ParamGroup::NormAffine, settings.lr) {}
+
+FrameResult TentMethod::predict(const data::Frame& f) {
+  const int64_t K = m_.model.preset.net2d.classes;
+  if (f.num_points() == 0) return empty_result(K);
+  ag::NoGradGuard ng;
+  FrameResult r;
+  set_probabilities(r, forward_modalities(m_.model, f));
+  return r;
+}
+
+FrameResult TentMethod::step(const data::Frame& f) {
+  const int64_t K = m_.model.preset.net2d.classes;
+  if (f.num_points() == 0) return empty_result(K);
+  FrameResult r;
+  ModalOutputs o;
+  {
+    StageTimer::Scope sc(timer_, "forward");
+    o = forward_modalities(m_.model, f);
+  }
+  set_probabilities(r, o);
+  ag::Var loss[2];
+  {
+    StageTimer::Scope sc(timer_, "entropy");
+    for (int m = 0; m < 2; ++m)
+      if (o.present[m]) loss[m] = ag::entropy_mean(o.logits(m));
+  }
+  m_.opt.update(loss, r, skipped_, timer_);
+  return r;
+}
+
+void TentMethod::save_state(ag::Checkpoint& ck) const {
+  m_.save(ck, "tent");
+  put_counters(ck, "tent.counters", {skipped_});
+}
+
+void TentMethod::load_state(const ag::Checkpoint& ck) {
+  m_.load(ck, "tent");
+  skipped_ = load_counters(ck, "tent.counters", 1)[0];
+}
+
+}  // namespace comac::methods
