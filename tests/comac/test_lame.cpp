@@ -11,6 +11,7 @@
 #include "comac/methods/source/source_method.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/test_support.h"
+#include "tensor/threads.h"
 
 using namespace comac;
 using namespace comac::methods;
@@ -172,6 +173,24 @@ TEST(LameAffinity, BothProductsEqualTheDenseMatrix) {
   }
 }
 
+TEST(LameAffinity, LinearKernelMatchesTheDenseReferenceAroundChunkEdgesAtAnyThreadCount) {
+  Rng rng(14);
+  for (int64_t n : {1, 255, 256, 257, 513})
+    for (int64_t d : {1, 8, 17})
+      for (int64_t K : {1, 11}) {
+        Tensor f = test::random_tensor({n, d}, rng), y = test::random_tensor({n, K}, rng);
+        Tensor ref = Tensor::empty({n, K}), out1 = Tensor::empty({n, K}), out2 = Tensor::empty({n, K});
+        BasicTensor<double> part = BasicTensor<double>::empty({linear_affinity_partials(n, d, K)});
+        linear_affinity_reference(ref.data(), f.data(), y.data(), n, d, K);
+        set_num_threads(1);
+        linear_affinity_forward(out1.data(), part.data(), f.data(), y.data(), n, d, K);
+        set_num_threads(2);
+        linear_affinity_forward(out2.data(), part.data(), f.data(), y.data(), n, d, K);
+        EXPECT_TRUE(test::bitwise_equal(out1, out2)) << n << " " << d << " " << K;
+        EXPECT_LE(test::max_scaled_error(out2, ref, 1e-4, 1e-5), 1.0) << n << " " << d << " " << K;
+      }
+}
+
 TEST(LameSolve, MatchesTheDenseOfficialLoop) {
   Rng rng(13);
   const int64_t n = 48, K = 5;
@@ -203,6 +222,13 @@ TEST(LameSolve, MatchesTheDenseOfficialLoop) {
       ASSERT_NEAR(s, 1.0, 1e-5);
     }
   }
+  // The same bits at one and two threads.
+  Tensor y1, y2;
+  set_num_threads(1);
+  lame_solve(y1, probs, lin, opt, scratch);
+  set_num_threads(2);
+  lame_solve(y2, probs, lin, opt, scratch);
+  EXPECT_TRUE(test::bitwise_equal(y1, y2));
 }
 
 TEST(LameMethod, ParametersStayBitIdenticalAndTheOutputDiffersFromTheSource) {

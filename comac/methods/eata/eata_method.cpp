@@ -17,6 +17,8 @@ EataSettings EataSettings::from_json(const json::Value& v, const std::string& wh
   if (v.is_null()) return s;
   json::ConfigReader r(v, where);
   s.lr = r.number("lr", s.lr);
+  const std::string params = r.string("params", "bn");
+  COMAC_CHECK(params == "bn", where, ": params '", params, "': this method adapts the norm layers' affine parameters only (bn)");
   s.e0_factor = r.number("e0_factor", s.e0_factor);
   s.epsilon = r.number("epsilon", s.epsilon);
   s.beta = r.number("beta", s.beta);
@@ -36,7 +38,6 @@ json::Value EataSettings::to_json() const {
   v["epsilon"] = epsilon;
   v["beta"] = beta;
   v["fisher"] = fisher;
-  v["fisher_data"] = "first sequence, on the source model";
   return v;
 }
 

@@ -2,10 +2,59 @@
 
 #include <algorithm>
 
-#include "kernels/gemm.h"
+#include <vector>
+
 #include "tensor/error.h"
+#include "tensor/threads.h"
 
 namespace comac::methods {
+
+namespace {
+constexpr int64_t kChunk = 256;
+}
+
+int64_t linear_affinity_partials(int64_t n, int64_t d, int64_t K) { return ((n + kChunk - 1) / kChunk) * d * K; }
+
+void linear_affinity_forward(float* out, double* partials, const float* f, const float* y, int64_t n, int64_t d,
+                             int64_t K) {
+  const int64_t chunks = (n + kChunk - 1) / kChunk, dk = d * K;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t ch = 0; ch < chunks; ++ch) {
+    double* t = partials + ch * dk;
+    std::fill(t, t + dk, 0.0);
+    for (int64_t i = ch * kChunk, end = std::min(n, (ch + 1) * kChunk); i < end; ++i)
+      for (int64_t a = 0; a < d; ++a) {
+        const double fa = f[i * d + a];
+        for (int64_t c = 0; c < K; ++c) t[a * K + c] += fa * y[i * K + c];
+      }
+  }
+  for (int64_t ch = 1; ch < chunks; ++ch)
+    for (int64_t j = 0; j < dk; ++j) partials[j] += partials[ch * dk + j];
+  const double* t = partials;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t c = 0; c < K; ++c) {
+      double s = 0.0;
+      for (int64_t a = 0; a < d; ++a) s += f[i * d + a] * t[a * K + c];
+      out[i * K + c] = static_cast<float>(s);
+    }
+}
+
+void linear_affinity_reference(float* out, const float* f, const float* y, int64_t n, int64_t d, int64_t K) {
+  std::vector<double> w(static_cast<size_t>(n * n));
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t j = 0; j < n; ++j) {
+      double s = 0.0;
+      for (int64_t a = 0; a < d; ++a) s += static_cast<double>(f[i * d + a]) * f[j * d + a];
+      w[static_cast<size_t>(i * n + j)] = s;
+    }
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t c = 0; c < K; ++c) {
+      double s = 0.0;
+      for (int64_t j = 0; j < n; ++j) s += w[static_cast<size_t>(i * n + j)] * y[j * K + c];
+      out[i * K + c] = static_cast<float>(s);
+    }
+}
 
 void LinearAffinity::reset(const Tensor& features) {
   check_ndim(features, 2, "LAME linear affinity features");
@@ -14,10 +63,8 @@ void LinearAffinity::reset(const Tensor& features) {
 
 void LinearAffinity::apply(float* out, const float* y, int64_t K) {
   const int64_t n = f_.size(0), d = f_.size(1);
-  if (!t_.defined() || t_.numel() != d * K) t_ = Tensor::empty({d, K});
-  // t [d, K] = F^T y; out [N, K] = F t.
-  kernels::gemm(t_.data(), f_.data(), y, {.M = d, .N = K, .K = n, .trans_a = true});
-  kernels::gemm(out, f_.data(), t_.data(), {.M = n, .N = K, .K = d});
+  reserve_elements(partials_, linear_affinity_partials(n, d, K));
+  linear_affinity_forward(out, partials_.data(), f_.data(), y, n, d, K);
 }
 
 KnnAffinity::KnnAffinity() { cholmod_start(&cc_); }
@@ -28,11 +75,9 @@ void KnnAffinity::reset(const KnnGraph& g, bool symmetric) {
   symmetric_ = symmetric;
   const int64_t nnz = g.n * g.k;
   COMAC_CHECK(nnz < (int64_t{1} << 31), "LAME k-NN affinity: ", nnz, " entries overflow CHOLMOD's int indices");
-  if (colptr_.numel() < n_ + 1) colptr_ = IntTensor::empty({n_ + 1});
-  if (rows_.numel() < std::max<int64_t>(nnz, 1)) {
-    rows_ = IntTensor::empty({std::max<int64_t>(nnz, 1)});
-    vals_ = BasicTensor<double>::empty({std::max<int64_t>(nnz, 1)});
-  }
+  reserve_elements(colptr_, n_ + 1);
+  reserve_elements(rows_, nnz);
+  reserve_elements(vals_, nnz);
   int32_t* p = colptr_.data();
   int32_t* r = rows_.data();
   double* x = vals_.data();
@@ -59,10 +104,8 @@ void KnnAffinity::reset(const KnnGraph& g, bool symmetric) {
 
 void KnnAffinity::apply(float* out, const float* y, int64_t K) {
   const int64_t n = n_;
-  if (x_.numel() < n * K) {
-    x_ = BasicTensor<double>::empty({n * K});
-    y_ = BasicTensor<double>::empty({n * K});
-  }
+  reserve_elements(x_, n * K);
+  reserve_elements(y_, n * K);
   double* xd = x_.data();
   double* yd = y_.data();
   for (int64_t i = 0; i < n; ++i)

@@ -9,10 +9,18 @@
 #pragma once
 #include <cholmod.h>
 
+#include <algorithm>
+
 #include "comac/methods/lame/knn_graph.h"
 #include "tensor/tensor.h"
 
 namespace comac::methods {
+
+// Reusable scratch: t holds at least n elements (reallocated only when it must grow).
+template <class T>
+void reserve_elements(BasicTensor<T>& t, int64_t n) {
+  if (!t.defined() || t.numel() < n) t = BasicTensor<T>::empty({std::max<int64_t>(n, 1)});
+}
 
 class Affinity {
  public:
@@ -22,15 +30,25 @@ class Affinity {
   virtual int64_t size() const = 0;
 };
 
+// out [n, K] = F (F^T y), F [n, d]: t [d, K] = F^T y summed over fixed chunks of 256 rows
+// (double partials [chunks, d, K] added in chunk order, so the same at any thread count), then
+// out = F t row by row. (Eigen's threaded GEMM spends milliseconds on the thin F^T y.)
+void linear_affinity_forward(float* out, double* partials, const float* f, const float* y, int64_t n, int64_t d,
+                             int64_t K);
+int64_t linear_affinity_partials(int64_t n, int64_t d, int64_t K);  // doubles `partials` needs
+// The reference: W = F F^T formed densely (double), out = W y.
+void linear_affinity_reference(float* out, const float* f, const float* y, int64_t n, int64_t d, int64_t K);
+
 class LinearAffinity : public Affinity {
  public:
-  // features [N, d], L2-normalised by the caller (kept by reference: it must outlive apply).
+  // features [N, d], L2-normalised by the caller (shared: it must not change before apply).
   void reset(const Tensor& features);
   void apply(float* out, const float* y, int64_t K) override;
   int64_t size() const override { return f_.defined() ? f_.size(0) : 0; }
 
  private:
-  Tensor f_, t_;  // t_ [d, K] = F^T Y
+  Tensor f_;
+  BasicTensor<double> partials_;
 };
 
 class KnnAffinity : public Affinity {

@@ -16,8 +16,12 @@ struct LameOptions {
 };
 
 struct LameScratch {
-  Tensor u, p;  // [N, K]
+  Tensor u, p;                  // [N, K]
+  BasicTensor<double> partial;  // per chunk of rows: its energy
 };
+
+// Rows per chunk of the per-iteration pass (fixed: the energy sums do not depend on threads).
+inline constexpr int64_t kRowChunk = 256;
 
 // probs [N, K] (the model's softmax) -> y [N, K] (rows on the simplex). Returns the number of
 // iterations run.

@@ -13,6 +13,8 @@ MmttaSettings MmttaSettings::from_json(const json::Value& v, const std::string& 
   if (v.is_null()) return s;
   json::ConfigReader r(v, where);
   s.lr = r.number("lr", s.lr);
+  const std::string params = r.string("params", "bn");
+  COMAC_CHECK(params == "bn", where, ": params '", params, "': this method adapts the norm layers' affine parameters only (bn)");
   s.ema = r.number("ema", s.ema);
   s.ignore = r.number("ignore", s.ignore);
   s.kl_eps = r.number("kl_eps", s.kl_eps);

@@ -12,6 +12,8 @@ TentSettings TentSettings::from_json(const json::Value& v, const std::string& wh
   if (v.is_null()) return s;
   json::ConfigReader r(v, where);
   s.lr = r.number("lr", s.lr);
+  const std::string params = r.string("params", "bn");
+  COMAC_CHECK(params == "bn", where, ": params '", params, "': this method adapts the norm layers' affine parameters only (bn)");
   r.finish();
   return s;
 }

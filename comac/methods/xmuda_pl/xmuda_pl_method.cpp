@@ -79,7 +79,6 @@ void XmudaPlMethod::write_settings(json::Value& v) const {
   v["lambda_xm"] = x_.lambda_xm;
   v["xm_heads"] = x_.xm_heads;
   v["head2_init"] = x_.head2_init;
-  v["second_heads"] = own_heads() ? "added by the method" : (x_.xm_heads == "second" ? "checkpoint" : "none");
 }
 
 }  // namespace comac::methods
