@@ -1,5 +1,7 @@
 #include "comac/methods/common/adapted_model.h"
 
+#include "comac/methods/common/restore.h"
+
 namespace comac::methods {
 
 namespace {
@@ -41,6 +43,18 @@ void AdaptedModel::load(const ag::Checkpoint& ck, const std::string& prefix) {
 
 TeacherStudent::TeacherStudent(const models::SourceModel& source, ag::ParamGroup group, double lr)
     : student(source, group, lr), teacher(frozen_clone(source)) {}
+
+int64_t TeacherStudent::ema_then_restore(float lambda, StageTimer& timer, float rate,
+                                         const models::SourceModel* source, Rng* rng) {
+  {
+    StageTimer::Scope sc(timer, "EMA");
+    ema(lambda);
+  }
+  if (rate <= 0.0f) return 0;
+  COMAC_CHECK(source && rng, "ema_then_restore: a restore needs the source model and a generator");
+  StageTimer::Scope sc(timer, "restore");
+  return stochastic_restore(student.model, *source, rate, *rng);
+}
 
 void TeacherStudent::save(ag::Checkpoint& ck) const {
   student.save(ck, "student");

@@ -5,6 +5,7 @@
 
 #include "comac/methods/common/adapt_setup.h"
 #include "comac/methods/common/modal_optimizer.h"
+#include "tensor/random.h"
 
 namespace comac::methods {
 
@@ -25,6 +26,11 @@ struct TeacherStudent {
   AdaptedModel student;
   models::SourceModel teacher;
   void ema(float lambda) { ema_update_trainable(teacher, student.model, lambda); }
+  // What follows the step: teacher <- EMA of the student (stage "EMA"), then, when rate > 0,
+  // CoTTA's stochastic restore of the student towards `source` (stage "restore"). Returns
+  // the number of elements restored.
+  int64_t ema_then_restore(float lambda, StageTimer& timer, float rate = 0.0f,
+                           const models::SourceModel* source = nullptr, Rng* rng = nullptr);
   void save(ag::Checkpoint& ck) const;
   void load(const ag::Checkpoint& ck);
 };

@@ -1,6 +1,7 @@
 #include "comac/methods/common/modal_forward.h"
 
 #include "autograd/ops/basic.h"
+#include "autograd/tape.h"
 #include "comac/eval/segment_eval.h"
 
 namespace comac::methods {
@@ -19,6 +20,14 @@ ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f
 void set_probabilities(FrameResult& r, const ModalOutputs& o) {
   if (o.present[k2D]) r.prob2d = eval::softmax_rows(o.logits(k2D).value());
   if (o.present[k3D]) r.prob3d = eval::softmax_rows(o.logits(k3D).value());
+}
+
+FrameResult predict_frame(models::SourceModel& model, const data::Frame& f) {
+  if (f.num_points() == 0) return empty_result(model.preset.net2d.classes);
+  ag::NoGradGuard ng;
+  FrameResult r;
+  set_probabilities(r, forward_modalities(model, f));
+  return r;
 }
 
 FrameResult empty_result(int64_t classes) {

@@ -17,6 +17,9 @@ struct ModalOutputs {
 ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f);
 // Softmax of each present modality's logits into r.prob2d / r.prob3d.
 void set_probabilities(FrameResult& r, const ModalOutputs& o);
+// A model's prediction of a frame with no adaptation (no gradients recorded); empty frames
+// give empty_result.
+FrameResult predict_frame(models::SourceModel& model, const data::Frame& f);
 // The prediction of a frame with no points: empty [0, C] probabilities, an empty pseudo-label.
 FrameResult empty_result(int64_t classes);
 // Sum of the defined losses (undefined when none is).

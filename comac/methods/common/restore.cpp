@@ -19,4 +19,9 @@ int64_t stochastic_restore(ag::Module& model, const ag::Module& source, float p,
   return n;
 }
 
+int64_t stochastic_restore(models::SourceModel& model, const models::SourceModel& source, float p, Rng& rng) {
+  const int64_t n = stochastic_restore(*model.net2d, *source.net2d, p, rng);
+  return n + stochastic_restore(*model.net3d, *source.net3d, p, rng);
+}
+
 }  // namespace comac::methods

@@ -4,7 +4,6 @@
 #include "autograd/tape.h"
 #include "comac/eval/segment_eval.h"
 #include "comac/methods/common/modal_forward.h"
-#include "comac/methods/common/restore.h"
 #include "comac/methods/common/state_io.h"
 #include "comac/methods/common/views.h"
 #include "kernels/elementwise.h"
@@ -112,16 +111,7 @@ FrameResult CottaMethod::step(const data::Frame& f) {
   for (int m = 0; m < 2; ++m)
     if (so.present[m]) loss[m] = ag::soft_cross_entropy(so.logits(m), m == k2D ? r.prob2d : r.prob3d);
   ts_.student.opt.update(loss, r, skipped_, timer_);
-  {
-    StageTimer::Scope sc(timer_, "EMA");
-    ts_.ema(static_cast<float>(s_.ema));
-  }
-  if (s_.restore > 0) {
-    StageTimer::Scope sc(timer_, "restore");
-    const float p = static_cast<float>(s_.restore);
-    restored_ += stochastic_restore(*ts_.student.model.net2d, *anchor_.net2d, p, rng_);
-    restored_ += stochastic_restore(*ts_.student.model.net3d, *anchor_.net3d, p, rng_);
-  }
+  restored_ += ts_.ema_then_restore(static_cast<float>(s_.ema), timer_, static_cast<float>(s_.restore), &anchor_, &rng_);
   return r;
 }
 

@@ -17,8 +17,7 @@ EataSettings EataSettings::from_json(const json::Value& v, const std::string& wh
   if (v.is_null()) return s;
   json::ConfigReader r(v, where);
   s.lr = r.number("lr", s.lr);
-  const std::string params = r.string("params", "bn");
-  COMAC_CHECK(params == "bn", where, ": params '", params, "': this method adapts the norm layers' affine parameters only (bn)");
+  read_bn_only_params(r);
   s.e0_factor = r.number("e0_factor", s.e0_factor);
   s.epsilon = r.number("epsilon", s.epsilon);
   s.beta = r.number("beta", s.beta);
@@ -57,12 +56,7 @@ EataMethod::EataMethod(const models::SourceModel& source, const EataSettings& se
 }
 
 FrameResult EataMethod::predict(const data::Frame& f) {
-  const int64_t K = m_.model.preset.net2d.classes;
-  if (f.num_points() == 0) return empty_result(K);
-  ag::NoGradGuard ng;
-  FrameResult r;
-  set_probabilities(r, forward_modalities(m_.model, f));
-  return r;
+  return predict_frame(m_.model, f);
 }
 
 void EataMethod::accumulate_fisher(const data::Frame& f) {

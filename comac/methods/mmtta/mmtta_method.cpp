@@ -3,7 +3,6 @@
 #include "autograd/ops/softmax.h"
 #include "autograd/tape.h"
 #include "comac/methods/common/modal_forward.h"
-#include "comac/methods/common/restore.h"
 #include "comac/methods/common/state_io.h"
 
 namespace comac::methods {
@@ -13,8 +12,7 @@ MmttaSettings MmttaSettings::from_json(const json::Value& v, const std::string& 
   if (v.is_null()) return s;
   json::ConfigReader r(v, where);
   s.lr = r.number("lr", s.lr);
-  const std::string params = r.string("params", "bn");
-  COMAC_CHECK(params == "bn", where, ": params '", params, "': this method adapts the norm layers' affine parameters only (bn)");
+  read_bn_only_params(r);
   s.ema = r.number("ema", s.ema);
   s.ignore = r.number("ignore", s.ignore);
   s.kl_eps = r.number("kl_eps", s.kl_eps);
@@ -46,12 +44,7 @@ MmttaMethod::MmttaMethod(const models::SourceModel& source, const MmttaSettings&
       source_(settings.restore > 0 ? frozen_clone(source) : models::SourceModel{}), rng_(seed) {}
 
 FrameResult MmttaMethod::predict(const data::Frame& f) {
-  const int64_t K = ts_.teacher.preset.net2d.classes;
-  if (f.num_points() == 0) return empty_result(K);
-  ag::NoGradGuard ng;
-  FrameResult r;
-  set_probabilities(r, forward_modalities(ts_.teacher, f));
-  return r;
+  return predict_frame(ts_.teacher, f);
 }
 
 FrameResult MmttaMethod::step(const data::Frame& f) {
@@ -87,16 +80,7 @@ FrameResult MmttaMethod::step(const data::Frame& f) {
       if (fast.present[m]) loss[m] = ag::cross_entropy(fast.logits(m), r.pseudo_label);
   }
   ts_.student.opt.update(loss, r, skipped_, timer_);
-  {
-    StageTimer::Scope sc(timer_, "EMA");
-    ts_.ema(static_cast<float>(s_.ema));
-  }
-  if (s_.restore > 0) {
-    StageTimer::Scope sc(timer_, "restore");
-    const float p = static_cast<float>(s_.restore);
-    restored_ += stochastic_restore(*ts_.student.model.net2d, *source_.net2d, p, rng_);
-    restored_ += stochastic_restore(*ts_.student.model.net3d, *source_.net3d, p, rng_);
-  }
+  restored_ += ts_.ema_then_restore(static_cast<float>(s_.ema), timer_, static_cast<float>(s_.restore), &source_, &rng_);
   return r;
 }
 

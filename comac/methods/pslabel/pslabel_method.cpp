@@ -41,12 +41,7 @@ PslabelMethod::PslabelMethod(const models::SourceModel& source, const PslabelSet
     : s_(settings), ts_(source, parse_param_group(settings.params, "pslabel"), settings.lr) {}
 
 FrameResult PslabelMethod::predict(const data::Frame& f) {
-  const int64_t K = ts_.teacher.preset.net2d.classes;
-  if (f.num_points() == 0) return empty_result(K);
-  ag::NoGradGuard ng;
-  FrameResult r;
-  set_probabilities(r, forward_modalities(s_.labeller == "ema" ? ts_.teacher : ts_.student.model, f));
-  return r;
+  return predict_frame(s_.labeller == "ema" ? ts_.teacher : ts_.student.model, f);
 }
 
 FrameResult PslabelMethod::step(const data::Frame& f) {
@@ -75,10 +70,7 @@ FrameResult PslabelMethod::step(const data::Frame& f) {
     add_losses(so, loss);
   }
   ts_.student.opt.update(loss, r, skipped_, timer_);
-  if (ema) {
-    StageTimer::Scope sc(timer_, "EMA");
-    ts_.ema(static_cast<float>(s_.ema));
-  }
+  if (ema) ts_.ema_then_restore(static_cast<float>(s_.ema), timer_);
   return r;
 }
 

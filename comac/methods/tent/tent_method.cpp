@@ -12,8 +12,7 @@ TentSettings TentSettings::from_json(const json::Value& v, const std::string& wh
   if (v.is_null()) return s;
   json::ConfigReader r(v, where);
   s.lr = r.number("lr", s.lr);
-  const std::string params = r.string("params", "bn");
-  COMAC_CHECK(params == "bn", where, ": params '", params, "': this method adapts the norm layers' affine parameters only (bn)");
+  read_bn_only_params(r);
   r.finish();
   return s;
 }
@@ -29,12 +28,7 @@ TentMethod::TentMethod(const models::SourceModel& source, const TentSettings& se
     : s_(settings), m_(source, ag::ParamGroup::NormAffine, settings.lr) {}
 
 FrameResult TentMethod::predict(const data::Frame& f) {
-  const int64_t K = m_.model.preset.net2d.classes;
-  if (f.num_points() == 0) return empty_result(K);
-  ag::NoGradGuard ng;
-  FrameResult r;
-  set_probabilities(r, forward_modalities(m_.model, f));
-  return r;
+  return predict_frame(m_.model, f);
 }
 
 FrameResult TentMethod::step(const data::Frame& f) {
