@@ -76,8 +76,13 @@ RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt
     if (opt.on_frame) opt.on_frame(f, fr);
     eval::SequenceScores& sc = res.sequences.back();
     eval::score_frame(sc.scores, fr.prob2d, fr.prob3d, f.labels);
-    if (fr.pseudo_label.defined() && fr.pseudo_label.numel() == f.labels.numel())
-      sc.scores.cpl.add(fr.pseudo_label.data(), f.labels.data(), f.labels.numel());
+    if (fr.pseudo_label.defined() && fr.pseudo_label.numel() == f.labels.numel()) {
+      // Points the method left without a pseudo-label (-100: filtered out) stay out of its confusion.
+      IntTensor kept = f.labels.clone();
+      for (int64_t i = 0; i < kept.numel(); ++i)
+        if (fr.pseudo_label[i] == data::kIgnore) kept[i] = data::kIgnore;
+      sc.scores.cpl.add(fr.pseudo_label.data(), kept.data(), kept.numel());
+    }
     eval::ModalityScores one;
     eval::score_frame(one, fr.prob2d, fr.prob3d, f.labels);
     res.frame_miou.push_back(one.cxm.total() ? one.cxm.miou(eval::EmptyClass::Skip) : NAN);

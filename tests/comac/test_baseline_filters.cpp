@@ -44,6 +44,15 @@ TEST(PslabelFilter, CapLowersAHighMedian) {
   EXPECT_EQ(plain[2], 1);
 }
 
+TEST(PslabelFilter, NanConfidenceGetsNoLabelAndNoSayInTheMedian) {
+  Tensor p = probs_of({{0, 0.5f}, {0, 0.7f}, {0, 0.6f}});
+  p[3] = NAN;  // point 1's first probability
+  IntTensor y = median_filtered_labels(p, 1.0);
+  EXPECT_EQ(y[1], -100);
+  EXPECT_EQ(y[0], 0);  // median of {0.5, 0.6} (lower) = 0.5: kept
+  EXPECT_EQ(y[2], 0);
+}
+
 TEST(PslabelFilter, CrossModalMeanAveragesAndFallsBackTo3D) {
   Tensor a = probs_of({{0, 0.9f}}), b = probs_of({{1, 0.6f}});
   Tensor m = cross_modal_mean(a, b);

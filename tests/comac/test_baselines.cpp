@@ -138,6 +138,27 @@ INSTANTIATE_TEST_SUITE_P(Registry, EveryBaseline,
                                            "cotta", "eata", "eta"),
                          [](const auto& info) { return info.param; });
 
+class GradientBaseline : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(GradientBaseline, ANonFiniteLossSkipsTheUpdateAndIsCounted) {
+  auto m = make_method(GetParam(), shared_source(), json::Value(), 6);
+  Rng rng(50);
+  data::Frame bad = test::random_frame(rng, 150);
+  bad.image[11] = NAN;  // the 2D network's output turns NaN, so does the loss
+  FrameResult r = step(*m, bad);
+  EXPECT_TRUE(r.skipped);
+  EXPECT_FALSE(r.updated);
+  EXPECT_EQ(m->skipped_updates(), 1);
+  FrameResult ok = step(*m, test::random_frame(rng, 150));
+  EXPECT_TRUE(ok.updated);
+  EXPECT_TRUE(finite(ok.prob2d) && finite(ok.prob3d));
+  EXPECT_EQ(m->skipped_updates(), 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(Registry, GradientBaseline,
+                         ::testing::Values("pslabel", "tent", "xmuda_pl", "mmtta", "mmtta_rs", "cotta"),
+                         [](const auto& info) { return info.param; });
+
 TEST(Registry, ListsEveryMethodAndRejectsUnknownNames) {
   auto names = method_names();
   for (const char* n : {"source", "pslabel", "tent", "lame", "xmuda_pl", "mmtta", "mmtta_rs", "cotta", "eata", "eta",
@@ -226,6 +247,29 @@ TEST(XmudaPl, AddsTheCrossModalTermToPslabelsLossAndTrainsItsOwnSecondHeads) {
   XmudaPlMethod latte(shared_source(), x, 1);
   EXPECT_FALSE(latte.own_heads());
   EXPECT_GT(step(latte, f).loss, lp);
+}
+
+TEST(XmudaPl, UsesTheCheckpointsSecondHeadsWhenTheNetworksHaveThem) {
+  models::Preset p = test::tiny_preset();
+  p.net2d.dual_head = p.net3d.dual_head = true;
+  models::SourceModel src = models::SourceModel::create(p, 7);
+  XmudaPlSettings x;
+  x.pl.lr = 1e-2;
+  XmudaPlMethod m(src, x, 1);
+  EXPECT_FALSE(m.own_heads());
+  Snapshot s3 = snapshot(*m.student().net3d);
+  Rng rng(51);
+  FrameResult r = step(m, test::random_frame(rng));
+  EXPECT_TRUE(r.updated);
+  EXPECT_TRUE(std::isfinite(r.loss));
+  // The stored second head learns (it is in the network's parameters).
+  size_t i = 0;
+  bool head2_moved = false;
+  for (auto& np : m.student().net3d->named_parameters()) {
+    if (np.name.rfind("head2.", 0) == 0) head2_moved |= !test::bitwise_equal(np.param->value(), s3.value[i]);
+    ++i;
+  }
+  EXPECT_TRUE(head2_moved);
 }
 
 TEST(Mmtta, FastModelChangesOnlyNormAffineAndRestoreOneBringsItBackToTheSource) {

@@ -1,6 +1,7 @@
 #include "comac/methods/common/pseudo_label.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "comac/eval/segment_eval.h"
 #include "kernels/softmax.h"
@@ -22,11 +23,16 @@ IntTensor median_filtered_labels(const Tensor& probs, double cap) {
   Tensor conf = Tensor::empty({n});
   for (int64_t i = 0; i < n; ++i) conf[i] = probs[i * C + y[i]];
   // Points grouped by predicted class (counting sort), then each group's lower median.
+  // A point with a NaN confidence (a broken prediction) gets no label and no say in a median.
   IntTensor start = IntTensor::zeros({C + 1}), order = IntTensor::empty({n});
-  for (int64_t i = 0; i < n; ++i) start[y[i] + 1]++;
+  for (int64_t i = 0; i < n; ++i) {
+    if (std::isnan(conf[i])) y[i] = kernels::kIgnoreIndex;
+    else start[y[i] + 1]++;
+  }
   for (int64_t c = 0; c < C; ++c) start[c + 1] += start[c];
   IntTensor fill = start.clone();
-  for (int64_t i = 0; i < n; ++i) order[fill[y[i]]++] = static_cast<int32_t>(i);
+  for (int64_t i = 0; i < n; ++i)
+    if (y[i] != kernels::kIgnoreIndex) order[fill[y[i]]++] = static_cast<int32_t>(i);
   Tensor vals = Tensor::empty({n});
   for (int64_t c = 0; c < C; ++c) {
     const int64_t b = start[c], e = start[c + 1];

@@ -15,7 +15,7 @@ Tensor cross_modal_mean(const Tensor& p2d, const Tensor& p3d);
 // labels [N] = argmax of probs [N, C]; then, for each predicted class, the points whose
 // confidence (max probability) is below min(median, cap) become -100. The median of a class
 // with an even count is the lower of the two middle values (torch.median, which xMUDA calls).
-// cap >= 1 gives the plain median (the paper's text).
+// cap >= 1 gives the plain median (the paper's text). A NaN confidence gives -100.
 IntTensor median_filtered_labels(const Tensor& probs, double cap);
 
 }  // namespace comac::methods
