@@ -14,6 +14,11 @@
 // adaptation), while EATA adapts without the regulariser (as ETA); from the first frame of
 // the second sequence on F is fixed and the regulariser applies. Its gradient,
 // 2 beta F (theta - theta_0), is added to the parameters' gradients after backward.
+// Points as samples with 11 classes make the redundancy filter strict: every probability row
+// is positive, so |cos(m, p_i)| < 0.05 holds only for points of classes m barely holds. With the
+// embedded checkpoint on s2s, S2 was empty for both modalities from the third frame on (and m
+// then never moves again, as in the official code), so EATA stops adapting; "epsilon" (e.g.
+// 2: no redundancy filter) loosens it.
 // Settings ("adapt.eata" / "adapt.eta"):
 //   lr 1e-4 (Adam; a starting point: the paper searched it)   e0_factor 0.4 (E0 = 0.4 ln C)
 //   epsilon 0.05   beta 2000   fisher true (eata) / false (eta)
