@@ -15,13 +15,14 @@
 // the second sequence on F is fixed and the regulariser applies. Its gradient,
 // 2 beta F (theta - theta_0), is added to the parameters' gradients after backward.
 // Points as samples with 11 classes make the redundancy filter strict: every probability row
-// is positive, so |cos(m, p_i)| < 0.05 holds only for points of classes m barely holds. With the
-// embedded checkpoint on s2s, S2 was empty for both modalities from the third frame on (and m
-// then never moves again, as in the official code), so EATA stops adapting; "epsilon" (e.g.
-// 2: no redundancy filter) loosens it.
+// is positive, so |cos(m, p_i)| < 0.05 (the official ImageNet value, 1000 classes) holds only
+// for points of classes m barely holds. With the embedded checkpoint on s2s, S2 was empty for
+// both modalities from the third frame on (and m then never moves again, as in the official
+// code), so EATA stopped adapting. The default here is therefore 0.4, EATA's few-class
+// (CIFAR-10) margin (unverified for the paper); "epsilon": 0.05 restores the ImageNet value.
 // Settings ("adapt.eata" / "adapt.eta"):
 //   lr 1e-4 (Adam; a starting point: the paper searched it)   e0_factor 0.4 (E0 = 0.4 ln C)
-//   epsilon 0.05   beta 2000   fisher true (eata) / false (eta)
+//   epsilon 0.4   beta 2000   fisher true (eata) / false (eta)
 #pragma once
 #include <vector>
 
@@ -34,7 +35,7 @@ namespace comac::methods {
 struct EataSettings {
   double lr = 1e-4;
   double e0_factor = 0.4;
-  double epsilon = 0.05;
+  double epsilon = 0.4;
   double beta = 2000.0;
   bool fisher = true;
   static EataSettings from_json(const json::Value& v, const std::string& where, const EataSettings& defaults);
