@@ -39,3 +39,11 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/install)
   set_tests_properties(InstallAndFindPackage PROPERTIES LABELS install)
 endif()
+
+# Reliability: SIGKILL at random moments, resume, results bit-identical to an uninterrupted run.
+if(COMAC_TEST_SCOPE STREQUAL "all")
+  add_test(NAME KillAndResume
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability/kill_resume.sh $<TARGET_FILE:comac_cli>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/reliability)
+  set_tests_properties(KillAndResume PROPERTIES LABELS reliability TIMEOUT 600)
+endif()

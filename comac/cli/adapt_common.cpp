@@ -83,7 +83,8 @@ data::Stream target_stream(const models::Preset& p, const std::string& bench, bo
 
 methods::RunResult run_with_progress(
     const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,
-    const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame) {
+    const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame,
+    const ResumeSpec& resume) {
   const json::Value settings = source.preset.adapt.is_object() && source.preset.adapt.has(method)
                                    ? source.preset.adapt.at(method)
                                    : json::Value();
@@ -92,6 +93,10 @@ methods::RunResult run_with_progress(
   methods::RunOptions opt;
   opt.e_test = e_test;
   opt.on_frame = on_frame;
+  opt.state_dir = resume.dir;
+  opt.state_every = resume.every;
+  opt.identity = resume.identity;
+  opt.log = [](const std::string& m) { std::printf("%s\n", m.c_str()); };
   opt.progress = [&](const methods::RunProgress& p) {
     char s[128];
     std::snprintf(s, sizeof s, "mIoU %.1f  %s/frame", 100 * p.running_miou, format_ms(p.ms_per_frame).c_str());
@@ -136,7 +141,8 @@ void write_miou_plot(const std::string& path, const std::vector<methods::RunResu
   if (!rows.empty()) {
     const auto& seqs = rows.front().frame_sequence;
     for (size_t i = 0; i < seqs.size(); ++i)
-      if (i == 0 || seqs[i] != seqs[i - 1]) c.marks.push_back({static_cast<int64_t>(i), seqs[i]});
+      if (i == 0 || seqs[i] != seqs[i - 1])
+        c.marks.push_back({static_cast<int64_t>(i), rows.front().sequences[seqs[i]].name});
     c.smooth = std::max<int>(3, static_cast<int>(seqs.size() / 60));
   }
   data::write_png_rgb8(path, eval::render_line_chart(c));

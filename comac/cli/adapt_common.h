@@ -23,10 +23,17 @@ void apply_overrides(json::Value& root, const std::string& spec);
 models::SourceModel load_source_for_adapt(const std::string& path);
 // The target stream of a benchmark at the checkpoint preset's camera and frame count.
 data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames);
+// Where a resumable run keeps its state (empty dir: not resumable).
+struct ResumeSpec {
+  std::string dir;
+  int64_t every = 25;
+  json::Value identity;
+};
 // Runs one method with a progress line per sequence; returns its result.
 methods::RunResult run_with_progress(
     const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,
-    const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame = nullptr);
+    const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame = nullptr,
+    const ResumeSpec& resume = {});
 // The mIoU-over-time chart of several runs (xM, per frame, smoothed), sequence starts marked.
 void write_miou_plot(const std::string& path, const std::vector<methods::RunResult>& rows, const std::string& title);
 // Writes <dir>/<stem>.json, .csv and .md for a set of results.

@@ -20,6 +20,8 @@ int cmd_adapt(int argc, char** argv) {
       .option("out", "", "folder for the JSON / CSV / Markdown results (default: runs/adapt-<bench>)")
       .option("seed", "1", "random seed of the methods")
       .option("name", "", "file stem of the results (default: <bench>[-rev])")
+      .option("state", "", "folder for the resumable adaptation state (written every --state-every frames)")
+      .option("state-every", "25", "frames between two state writes")
       .option("threads", "", "threads (default: COMAC_THREADS or 2)")
       .flag("reverse", "play the sequences in reverse order (the paper's 'rev' rows)")
       .flag("etest", "also re-score every sequence at its end (E-Test)");
@@ -43,8 +45,22 @@ int cmd_adapt(int argc, char** argv) {
     const std::string name = list.substr(p, e - p);
     p = e + 1;
     if (name.empty()) continue;
+    ResumeSpec resume;
+    if (!args.get("state").empty()) {
+      resume.dir = args.get("state") + "/" + name;
+      resume.every = args.get_int("state-every");
+      json::Value id = json::Value::object();
+      id["method"] = name;
+      id["checkpoint"] = args.get("ckpt");
+      id["bench"] = bench;
+      id["reverse"] = args.flag_set("reverse");
+      id["frames"] = args.get_int("frames");
+      id["seed"] = args.get_int("seed");
+      id["adapt"] = src.preset.adapt;
+      resume.identity = id;
+    }
     rows.push_back(run_with_progress(name, src, stream, static_cast<uint64_t>(args.get_int("seed")),
-                                     args.flag_set("etest")));
+                                     args.flag_set("etest"), nullptr, resume));
   }
   std::printf("\nxM mIoU %% per sequence (I-Test):\n%s", methods::table1_markdown(rows).c_str());
   for (auto& r : rows) {

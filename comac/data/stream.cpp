@@ -87,6 +87,21 @@ void Stream::rewind() {
   frame_ = 0;
 }
 
+void Stream::seek(int64_t frames) {
+  COMAC_CHECK(frames >= 0, "stream ", config_.name, ": seek to frame ", frames);
+  rewind();
+  int64_t left = frames;
+  for (size_t i = 0; i < config_.sequences.size(); ++i) {
+    open(i);  // a simulated sequence builds its scene here; a disk one learns its frame count
+    if (left < source_->frames) {
+      frame_ = left;
+      return;
+    }
+    left -= source_->frames;
+  }
+  if (opened_) frame_ = source_->frames;  // at the end
+}
+
 const SequenceSpec& Stream::current_sequence() const {
   COMAC_CHECK(opened_, "stream ", config_.name, ": no frame read yet");
   return config_.sequences[seq_];

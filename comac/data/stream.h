@@ -36,6 +36,9 @@ class Stream {
   // The next frame; false at the end of the stream.
   bool next(Frame& out);
   void rewind();
+  // Positions the stream so that next() returns the frame after the first `frames` frames of
+  // the play order (resuming an interrupted run). Past the end: next() returns false.
+  void seek(int64_t frames);
   // The sequence of the last frame returned, and its calibration.
   const SequenceSpec& current_sequence() const;
   const kitti::Calib& current_calib() const;

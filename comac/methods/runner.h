@@ -23,6 +23,15 @@ struct RunProgress {
 
 struct RunOptions {
   bool e_test = false;  // also re-score every sequence at its end (needs a second pass over it)
+  // Resumable runs: with a folder, the whole state (the method's weights, optimizer moments,
+  // queues and generators, the frame counter, the partial scores) is written there atomically
+  // every state_every frames, the previous state kept until the new one is complete; a run
+  // started on a folder that holds a state continues from it. `identity` must match the
+  // stored one (method, settings, checkpoint, stream) or the resume is refused.
+  std::string state_dir;
+  int64_t state_every = 50;
+  json::Value identity;
+  std::function<void(const std::string&)> log;  // resume messages
   std::function<void(const RunProgress&)> progress;
   // Called after every step with the frame and what the method returned (pictures, probes).
   std::function<void(const data::Frame&, const FrameResult&)> on_frame;
@@ -33,7 +42,8 @@ struct RunResult {
   std::vector<eval::SequenceScores> sequences;    // I-Test
   std::vector<eval::SequenceScores> e_test;       // E-Test, when asked
   std::vector<double> frame_miou;                 // xM mIoU of each frame (for the curves)
-  std::vector<std::string> frame_sequence;
+  std::vector<int32_t> frame_sequence;             // index into sequences of each frame
+  int64_t resumed_at = -1;                        // frames done when resumed (-1: fresh run)
   StageTimer timer;
   int64_t frames = 0, skipped_updates = 0;
   double seconds = 0, ms_per_frame = 0;
