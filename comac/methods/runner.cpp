@@ -107,7 +107,11 @@ bool load_state(const RunOptions& opt, RunResult& res, Method& method, int64_t& 
     try {
       ck = ag::Checkpoint::load(path);
     } catch (const Error& e) {
-      if (opt.log) opt.log(str("state ", path, " is unusable (", e.what(), "); trying the previous one"));
+      // Set aside, so that the next write keeps the good previous state as the fallback.
+      const std::string bad = dir + "/state.bad.ckpt";
+      std::filesystem::rename(path, bad);
+      if (opt.log)
+        opt.log(str("state ", path, " is unusable (", e.what(), "); moved to ", bad, ", trying the previous one"));
       continue;
     }
     const std::string stored = ck.meta("run.identity"), wanted = opt.identity.dump(-1);
