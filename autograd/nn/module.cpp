@@ -9,9 +9,18 @@ void Parameter::init(Tensor value, ParamKind kind) {
   kind_ = kind;
 }
 
-void Module::register_parameter(const std::string& name, Parameter* p) { params_.push_back({name, p}); }
-void Module::register_buffer(const std::string& name, Tensor* t) { buffers_.push_back({name, t}); }
-void Module::register_module(const std::string& name, Module* m) { children_.push_back({name, m}); }
+void Module::register_parameter(const std::string& name, Parameter* p) {
+  COMAC_CHECK(!cached_, "Module: parameter '", name, "' registered after the parameter list was taken");
+  params_.push_back({name, p});
+}
+void Module::register_buffer(const std::string& name, Tensor* t) {
+  COMAC_CHECK(!cached_, "Module: buffer '", name, "' registered after the buffer list was taken");
+  buffers_.push_back({name, t});
+}
+void Module::register_module(const std::string& name, Module* m) {
+  COMAC_CHECK(!cached_, "Module: child '", name, "' registered after the parameter list was taken");
+  children_.push_back({name, m});
+}
 
 void Module::collect_params(const std::string& prefix, std::vector<NamedParam>& out) const {
   for (auto& [n, p] : params_) out.push_back({prefix + n, p});
@@ -40,6 +49,20 @@ std::vector<Module::NamedBuffer> Module::named_buffers() const {
   std::vector<NamedBuffer> out;
   collect_buffers("", out);
   return out;
+}
+
+const std::vector<Parameter*>& Module::parameter_list() const {
+  if (!cached_) {
+    for (auto& np : named_parameters()) param_cache_.push_back(np.param);
+    for (auto& nb : named_buffers()) buffer_cache_.push_back(nb.tensor);
+    cached_ = true;
+  }
+  return param_cache_;
+}
+
+const std::vector<Tensor*>& Module::buffer_list() const {
+  parameter_list();
+  return buffer_cache_;
 }
 
 int64_t Module::num_parameters() const {

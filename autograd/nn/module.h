@@ -56,6 +56,10 @@ class Module {
   std::vector<NamedParam> named_parameters() const;
   std::vector<Parameter*> parameters(ParamGroup group = ParamGroup::All) const;
   std::vector<NamedBuffer> named_buffers() const;
+  // The same lists without names, built once (the module tree is fixed after construction):
+  // what a per-frame loop (EMA, restore) walks without allocating.
+  const std::vector<Parameter*>& parameter_list() const;
+  const std::vector<Tensor*>& buffer_list() const;
   int64_t num_parameters() const;
 
   void set_norm_mode(NormMode mode);
@@ -83,6 +87,9 @@ class Module {
   std::vector<std::pair<std::string, Module*>> children_;
   NormMode norm_mode_ = NormMode::Train;
   bool training_ = true;
+  mutable std::vector<Parameter*> param_cache_;
+  mutable std::vector<Tensor*> buffer_cache_;
+  mutable bool cached_ = false;
 };
 
 }  // namespace comac::ag

@@ -140,23 +140,22 @@ void Sgd::load_state(const std::vector<NamedTensor>& state) {
 
 void ema_update(Module& teacher, const Module& student, float lambda) {
   COMAC_CHECK(lambda >= 0.0f && lambda <= 1.0f, "ema_update: lambda ", lambda, " outside [0, 1]");
-  auto tp = teacher.named_parameters(), sp = student.named_parameters();
-  COMAC_CHECK(tp.size() == sp.size(), "ema_update: teacher has ", tp.size(), " parameters, student ", sp.size());
+  const auto& tp = teacher.parameter_list();
+  const auto& sp = student.parameter_list();
+  const auto& tb = teacher.buffer_list();
+  const auto& sb = student.buffer_list();
+  COMAC_CHECK(tp.size() == sp.size() && tb.size() == sb.size(), "ema_update: teacher has ", tp.size(),
+              " parameters and ", tb.size(), " buffers, student ", sp.size(), " and ", sb.size());
   const float a = lambda, b = 1.0f - lambda;
-  auto blend = [&](Tensor& t, const Tensor& s, const std::string& name) {
-    COMAC_CHECK(t.shape() == s.shape(), "ema_update: '", name, "' is ", t.shape().str(), " in the teacher and ",
+  auto blend = [&](Tensor& t, const Tensor& s, size_t i, const char* what) {
+    COMAC_CHECK(t.shape() == s.shape(), "ema_update: ", what, " ", i, " is ", t.shape().str(), " in the teacher and ",
                 s.shape().str(), " in the student");
     float* tv = t.data();
     const float* sv = s.data();
-    for (int64_t i = 0, n = t.numel(); i < n; ++i) tv[i] = a * tv[i] + b * sv[i];
+    for (int64_t j = 0, n = t.numel(); j < n; ++j) tv[j] = a * tv[j] + b * sv[j];
   };
-  for (size_t i = 0; i < tp.size(); ++i) {
-    COMAC_CHECK(tp[i].name == sp[i].name, "ema_update: parameter '", tp[i].name, "' vs '", sp[i].name, "'");
-    blend(tp[i].param->value(), sp[i].param->value(), tp[i].name);
-  }
-  auto tb = teacher.named_buffers(), sb = student.named_buffers();
-  COMAC_CHECK(tb.size() == sb.size(), "ema_update: teacher has ", tb.size(), " buffers, student ", sb.size());
-  for (size_t i = 0; i < tb.size(); ++i) blend(*tb[i].tensor, *sb[i].tensor, tb[i].name);
+  for (size_t i = 0; i < tp.size(); ++i) blend(tp[i]->value(), sp[i]->value(), i, "parameter");
+  for (size_t i = 0; i < tb.size(); ++i) blend(*tb[i], *sb[i], i, "buffer");
 }
 
 }  // namespace comac::ag

@@ -52,10 +52,13 @@ double class_contrastive_forward_backward(float* da, float dloss, const float* a
   const double scale = args.mean_reduction ? 1.0 / static_cast<double>(m) : 1.0;
   // Queue statistics: the largest row norm (for the shift) and per-class row sums (for the
   // positive mean), in double, in a fixed order.
+  Arena& arena = thread_arena();
+  Arena::Scope outer(arena);
   double qmax = 0.0;
-  std::vector<double> qsum(static_cast<size_t>(k * f), 0.0);
+  double* qsum = arena.alloc<double>(static_cast<size_t>(k * f));
+  for (int64_t i = 0; i < k * f; ++i) qsum[i] = 0.0;
   for (int64_t c = 0; c < k; ++c) {
-    double* qs = qsum.data() + c * f;
+    double* qs = qsum + c * f;
     for (int64_t j = c * nq; j < (c + 1) * nq; ++j) {
       const float* row = q + j * f;
       float n2 = 0.0f;
@@ -67,7 +70,7 @@ double class_contrastive_forward_backward(float* da, float dloss, const float* a
     }
   }
   qmax = std::sqrt(qmax) * (1.0 + 1e-6);  // a bound: float rounding of the norms is covered
-  std::vector<double> block_loss(static_cast<size_t>(blocks), 0.0);
+  double* block_loss = arena.alloc<double>(static_cast<size_t>(blocks));
 #pragma omp parallel for num_threads(comac::threads_for(m * k * nq * f, 1 << 18)) schedule(static)
   for (int64_t b = 0; b < blocks; ++b) {
     Arena& arena = thread_arena();
@@ -146,7 +149,7 @@ double class_contrastive_forward_backward(float* da, float dloss, const float* a
     block_loss[b] = acc;
   }
   double loss = 0.0;
-  for (double v : block_loss) loss += v;
+  for (int64_t b = 0; b < blocks; ++b) loss += block_loss[b];
   return loss * scale;
 }
 
