@@ -89,6 +89,7 @@ methods::RunResult run_with_progress(
                                    ? source.preset.adapt.at(method)
                                    : json::Value();
   std::unique_ptr<methods::Method> m = methods::make_method(method, source, settings, seed);
+  int64_t rebuilds = 0;
   std::unique_ptr<Progress> bar;
   methods::RunOptions opt;
   opt.e_test = e_test;
@@ -97,6 +98,16 @@ methods::RunResult run_with_progress(
   opt.state_every = resume.every;
   opt.identity = resume.identity;
   opt.log = [](const std::string& m) { std::printf("%s\n", m.c_str()); };
+  if (resume.collapse_guard != "off") {
+    const size_t colon = resume.collapse_guard.find(':');
+    COMAC_CHECK(colon != std::string::npos, "--collapse-guard '", resume.collapse_guard,
+                "', expected FRACTION:FRAMES (e.g. 0.95:20) or off");
+    opt.collapse_fraction = std::stod(resume.collapse_guard.substr(0, colon));
+    opt.collapse_frames = std::stoll(resume.collapse_guard.substr(colon + 1));
+    COMAC_CHECK(opt.collapse_fraction > 0 && opt.collapse_fraction <= 1 && opt.collapse_frames >= 1,
+                "--collapse-guard '", resume.collapse_guard, "': the fraction must be in (0, 1], the frames >= 1");
+    opt.rebuild = [&]() { return methods::make_method(method, source, settings, seed + 1000003 * ++rebuilds); };
+  }
   opt.progress = [&](const methods::RunProgress& p) {
     char s[128];
     std::snprintf(s, sizeof s, "mIoU %.1f  %s/frame", 100 * p.running_miou, format_ms(p.ms_per_frame).c_str());
@@ -109,7 +120,9 @@ methods::RunResult run_with_progress(
     bar->update(p.frame_in_sequence, s);
   };
   stream.rewind();
-  return methods::run_method(*m, stream, opt);
+  methods::RunResult r = methods::run_method(m, stream, opt);
+  if (!r.resets.empty()) std::printf("%s: the collapse guard reset it %zu times\n", method.c_str(), r.resets.size());
+  return r;
 }
 
 void write_results(const std::string& dir, const std::string& stem, const std::vector<methods::RunResult>& rows,

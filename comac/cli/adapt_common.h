@@ -28,6 +28,8 @@ struct ResumeSpec {
   std::string dir;
   int64_t every = 25;
   json::Value identity;
+  // Collapse guard "FRACTION:FRAMES" (e.g. 0.95:20) or "off".
+  std::string collapse_guard = "0.95:20";
 };
 // Runs one method with a progress line per sequence; returns its result.
 methods::RunResult run_with_progress(

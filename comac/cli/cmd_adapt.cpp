@@ -22,6 +22,7 @@ int cmd_adapt(int argc, char** argv) {
       .option("name", "", "file stem of the results (default: <bench>[-rev])")
       .option("state", "", "folder for the resumable adaptation state (written every --state-every frames)")
       .option("state-every", "25", "frames between two state writes")
+      .option("collapse-guard", "0.95:20", "reset to the source model when one class takes FRACTION of the points for FRAMES frames (or off)")
       .option("threads", "", "threads (default: COMAC_THREADS or 2)")
       .flag("reverse", "play the sequences in reverse order (the paper's 'rev' rows)")
       .flag("etest", "also re-score every sequence at its end (E-Test)");
@@ -46,6 +47,7 @@ int cmd_adapt(int argc, char** argv) {
     p = e + 1;
     if (name.empty()) continue;
     ResumeSpec resume;
+    resume.collapse_guard = args.get("collapse-guard");
     if (!args.get("state").empty()) {
       resume.dir = args.get("state") + "/" + name;
       resume.every = args.get_int("state-every");

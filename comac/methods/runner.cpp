@@ -69,14 +69,17 @@ std::vector<eval::SequenceScores> get_scores(const ag::Checkpoint& ck, const std
   return out;
 }
 
-void save_state(const RunOptions& opt, const RunResult& res, const Method& method, int64_t in_seq, double elapsed) {
+void save_state(const RunOptions& opt, const RunResult& res, const Method& method, int64_t in_seq, double elapsed,
+                int64_t collapse_run) {
   ag::Checkpoint ck;
   ck.set_meta("run.identity", opt.identity.dump(-1));
   put_scores(ck, "run.iscores", res.sequences);
   put_scores(ck, "run.escores", res.e_test);
-  LongTensor counters = LongTensor::empty({2});
+  LongTensor counters = LongTensor::empty({3 + static_cast<int64_t>(res.resets.size())});
   counters[0] = res.frames;
   counters[1] = in_seq;
+  counters[2] = collapse_run;
+  for (size_t i = 0; i < res.resets.size(); ++i) counters[3 + i] = res.resets[i];
   ck.put_long("run.counters", counters);
   // The curve as raw double bits: a resumed run's results equal an uninterrupted one's exactly.
   LongTensor curve = LongTensor::empty({static_cast<int64_t>(res.frame_miou.size())});
@@ -98,7 +101,8 @@ void save_state(const RunOptions& opt, const RunResult& res, const Method& metho
 }
 
 // Loads the newest readable state; returns false when there is none.
-bool load_state(const RunOptions& opt, RunResult& res, Method& method, int64_t& in_seq, double& elapsed) {
+bool load_state(const RunOptions& opt, RunResult& res, Method& method, int64_t& in_seq, double& elapsed,
+                int64_t& collapse_run) {
   const std::string dir = opt.state_dir;
   for (const char* name : {kState, "state.next.ckpt", kPrevState}) {
     const std::string path = dir + "/" + name;
@@ -119,8 +123,11 @@ bool load_state(const RunOptions& opt, RunResult& res, Method& method, int64_t& 
                 wanted, "\nremove the folder or choose another --state");
     res.sequences = get_scores(ck, "run.iscores");
     res.e_test = get_scores(ck, "run.escores");
-    res.frames = ck.get_long("run.counters")[0];
-    in_seq = ck.get_long("run.counters")[1];
+    const LongTensor& counters = ck.get_long("run.counters");
+    res.frames = counters[0];
+    in_seq = counters[1];
+    collapse_run = counters[2];
+    for (int64_t i = 3; i < counters.numel(); ++i) res.resets.push_back(counters[i]);
     const LongTensor& curve = ck.get_long("run.curve");
     const LongTensor& cs = ck.get_long("run.curve_sequence");
     for (int64_t i = 0; i < curve.numel(); ++i) {
@@ -139,20 +146,77 @@ bool load_state(const RunOptions& opt, RunResult& res, Method& method, int64_t& 
 }
 }  // namespace
 
+namespace {
+// The class histogram of a frame's xM prediction: the top class's share and the normalised
+// entropy (0: one class, 1: uniform).
+struct ClassSpread {
+  double top = 0, entropy = 1;
+  int64_t points = 0;
+};
+ClassSpread class_spread(const FrameResult& fr) {
+  ClassSpread c;
+  const Tensor& a = fr.prob2d.defined() ? fr.prob2d : fr.prob3d;
+  if (!a.defined() || a.dim() != 2 || a.size(0) == 0) return c;
+  const int64_t n = a.size(0), K = a.size(1);
+  int64_t hist[64] = {0};
+  if (K > 64) return c;
+  for (int64_t i = 0; i < n; ++i) {
+    int64_t best = 0;
+    float bv = -1;
+    for (int64_t k = 0; k < K; ++k) {
+      float v = a[i * K + k] + (fr.prob2d.defined() && fr.prob3d.defined() ? fr.prob3d[i * K + k] : 0.0f);
+      if (v > bv) bv = v, best = k;
+    }
+    hist[best]++;
+  }
+  double h = 0;
+  int64_t top = 0;
+  for (int64_t k = 0; k < K; ++k) {
+    top = std::max(top, hist[k]);
+    if (hist[k]) {
+      const double p = static_cast<double>(hist[k]) / n;
+      h -= p * std::log(p);
+    }
+  }
+  c.points = n;
+  c.top = static_cast<double>(top) / n;
+  c.entropy = K > 1 ? h / std::log(static_cast<double>(K)) : 0.0;
+  return c;
+}
+
+RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stream& stream, const RunOptions& opt);
+}  // namespace
+
 RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt) {
+  RunOptions o = opt;
+  o.rebuild = nullptr;  // nothing owns the method: it cannot be replaced
+  return run_impl(&method, nullptr, stream, o);
+}
+
+RunResult run_method(std::unique_ptr<Method>& method, data::Stream& stream, const RunOptions& opt) {
+  return run_impl(method.get(), &method, stream, opt);
+}
+
+namespace {
+RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stream& stream, const RunOptions& opt) {
+  Method* cur = method_in;
   RunResult res;
-  res.method = method.name();
-  res.settings = method.settings();
+  res.method = cur->name();
+  res.settings = cur->settings();
   const int64_t total = stream.total_frames();
   res.frame_miou.reserve(static_cast<size_t>(total));
+  res.frame_entropy.reserve(static_cast<size_t>(total));
   res.frame_sequence.reserve(static_cast<size_t>(total));
   data::Frame f;
   int64_t in_seq = 0;
   double seq_ms = 0, elapsed_before = 0;
+  int64_t collapse_run = 0;  // consecutive collapsed frames
+  const bool guard = opt.rebuild && opt.collapse_frames > 0;
   if (!opt.state_dir.empty()) {
     std::filesystem::create_directories(opt.state_dir);
-    if (load_state(opt, res, method, in_seq, elapsed_before)) stream.seek(res.frames);
+    if (load_state(opt, res, *cur, in_seq, elapsed_before, collapse_run)) stream.seek(res.frames);
   }
+  StageTimer earlier;  // stage times of methods replaced by the collapse guard
   const auto t0 = std::chrono::steady_clock::now();
   eval::ModalityScores one;  // this frame's scores, reused
   auto finish_sequence = [&]() {
@@ -179,7 +243,7 @@ RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt
       es.name = res.sequences.back().name;
       data::Frame g;
       while (again.next(g)) {
-        FrameResult fr = method.predict(g);
+        FrameResult fr = cur->predict(g);
         eval::score_frame(es.scores, fr.prob2d, fr.prob3d, g.labels);
         es.frames++;
       }
@@ -195,7 +259,7 @@ RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt
       seq_ms = 0;
     }
     const auto tf = std::chrono::steady_clock::now();
-    FrameResult fr = method.step(f);
+    FrameResult fr = cur->step(f);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
     ag::tape().reset();
     if (opt.on_frame) opt.on_frame(f, fr);
@@ -214,14 +278,32 @@ RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt
     eval::score_frame(one, fr.prob2d, fr.prob3d, f.labels);
     res.frame_miou.push_back(one.cxm.total() ? one.cxm.miou(eval::EmptyClass::Skip) : NAN);
     res.frame_sequence.push_back(static_cast<int32_t>(res.sequences.size() - 1));
+    const ClassSpread spread = class_spread(fr);
+    res.frame_entropy.push_back(spread.entropy);
     sc.frames++;
     sc.points += f.num_points();
     res.frames++;
     in_seq++;
     seq_ms += ms;
+    if (guard && spread.points >= opt.collapse_min_points) {
+      collapse_run = spread.top >= opt.collapse_fraction ? collapse_run + 1 : 0;
+      if (collapse_run >= opt.collapse_frames) {
+        if (opt.log)
+          opt.log(str("collapse guard: one class took >= ", 100 * opt.collapse_fraction, "% of the points for ",
+                      collapse_run, " frames; resetting ", cur->name(), " to the source model after frame ",
+                      res.frames));
+        earlier.merge(cur->timer());
+        res.skipped_updates += cur->skipped_updates();
+        *owner = opt.rebuild();
+        cur = owner->get();
+        res.resets.push_back(res.frames);
+        collapse_run = 0;
+      }
+    }
     if (!opt.state_dir.empty() && opt.state_every > 0 && res.frames % opt.state_every == 0)
-      save_state(opt, res, method, in_seq,
-                 elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      save_state(opt, res, *cur, in_seq,
+                 elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                 collapse_run);
     if (opt.progress) {
       RunProgress p;
       p.sequence = f.sequence;
@@ -237,11 +319,13 @@ RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt
   finish_sequence();
   res.seconds = elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.ms_per_frame = res.frames ? 1000.0 * res.seconds / res.frames : 0;
-  res.timer = method.timer();
-  res.skipped_updates = method.skipped_updates();
+  res.timer = earlier;
+  res.timer.merge(cur->timer());
+  res.skipped_updates += cur->skipped_updates();
   res.peak_rss_bytes = peak_resident_bytes();
   return res;
 }
+}  // namespace
 
 std::string table1_markdown(const std::vector<RunResult>& rows, bool bold_best) {
   if (rows.empty()) return "";
@@ -296,6 +380,9 @@ json::Value run_json(const RunResult& r, const data::ClassSet& classes) {
   v["ms_per_frame"] = r.ms_per_frame;
   v["skipped_updates"] = r.skipped_updates;
   v["peak_rss_bytes"] = r.peak_rss_bytes;
+  json::Value resets = json::Value::array();
+  for (int64_t x : r.resets) resets.push_back(x);
+  v["collapse_resets"] = resets;
   json::Value st = json::Value::object();
   for (int i = 0; i < r.timer.size(); ++i)
     st[r.timer.stage(i).name] = r.frames ? r.timer.stage(i).total_ms / r.frames : 0.0;

@@ -31,10 +31,18 @@ struct RunOptions {
   std::string state_dir;
   int64_t state_every = 50;
   json::Value identity;
-  std::function<void(const std::string&)> log;  // resume messages
+  std::function<void(const std::string&)> log;  // resume and collapse messages
   std::function<void(const RunProgress&)> progress;
   // Called after every step with the frame and what the method returned (pictures, probes).
   std::function<void(const data::Frame&, const FrameResult&)> on_frame;
+  // Collapse guard: when one class takes at least collapse_fraction of a frame's points (xM
+  // prediction) for collapse_frames frames in a row, the method is rebuilt from the source
+  // model (weights, optimizer, queues: everything) by `rebuild`, and the reset is reported.
+  // Off when rebuild is empty or collapse_frames <= 0.
+  std::function<std::unique_ptr<Method>()> rebuild;
+  double collapse_fraction = 0.95;
+  int64_t collapse_frames = 20;
+  int64_t collapse_min_points = 100;  // frames with fewer points neither count nor break a run
 };
 
 struct RunResult {
@@ -44,6 +52,8 @@ struct RunResult {
   std::vector<double> frame_miou;                 // xM mIoU of each frame (for the curves)
   std::vector<int32_t> frame_sequence;             // index into sequences of each frame
   int64_t resumed_at = -1;                        // frames done when resumed (-1: fresh run)
+  std::vector<int64_t> resets;                    // frames after which the collapse guard reset the method
+  std::vector<double> frame_entropy;              // entropy of the frame's predicted class histogram / ln C
   StageTimer timer;
   int64_t frames = 0, skipped_updates = 0;
   double seconds = 0, ms_per_frame = 0;
@@ -52,6 +62,8 @@ struct RunResult {
 };
 
 RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt = {});
+// The same, owning the method so that the collapse guard can replace it.
+RunResult run_method(std::unique_ptr<Method>& method, data::Stream& stream, const RunOptions& opt = {});
 
 // Table 1 layout: one row per result (its xM mIoU per sequence, then the average).
 std::string table1_markdown(const std::vector<RunResult>& rows, bool bold_best = true);
