@@ -10,6 +10,11 @@ namespace comac {
 namespace {
 constexpr size_t kHeader = 64;  // the Storage header sits in front of the data, one cache line
 constexpr size_t kMinBlock = 256;
+// Small blocks (headers, scalars, per-class vectors) come in slabs of kSlab: how many are alive
+// at once varies a little from frame to frame, and a slab absorbs those rare new high waters
+// so that a long-running loop stops taking memory from the system after its first frames.
+constexpr size_t kSmallMax = 4096;
+constexpr size_t kSlab = 32;
 }  // namespace
 
 StoragePool& StoragePool::global() {
@@ -54,6 +59,23 @@ void* StoragePool::allocate(size_t bytes, size_t* capacity) {
       return block;
     }
   }
+  if (cap <= kSmallMax && idx >= 0) {
+    char* slab = static_cast<char*>(std::aligned_alloc(64, cap * kSlab));
+    if (!slab) throw Error(str("StoragePool: out of memory allocating ", cap * kSlab, " bytes"));
+    std::lock_guard<std::mutex> lock(mu_);
+    for (size_t i = 1; i < kSlab; ++i) {  // slab blocks are never freed (trim keeps them)
+      void* b = slab + i * cap;
+      *static_cast<void**>(b) = free_[idx];
+      free_[idx] = b;
+    }
+    st_.bytes_cached += cap * (kSlab - 1);
+    st_.bytes_in_use += cap;
+    st_.os_allocations++;
+    size_t held = st_.bytes_in_use + st_.bytes_cached;
+    if (held > st_.peak_bytes) st_.peak_bytes = held;
+    *capacity = cap;
+    return slab;
+  }
   void* block = std::aligned_alloc(64, cap);
   if (!block) throw Error(str("StoragePool: out of memory allocating ", cap, " bytes"));
   std::lock_guard<std::mutex> lock(mu_);
@@ -85,7 +107,7 @@ PoolStats StoragePool::stats() const {
 
 void StoragePool::trim() {
   std::lock_guard<std::mutex> lock(mu_);
-  for (int i = 0; i < kClasses; ++i) {
+  for (int i = class_index(kSmallMax) + 1; i < kClasses; ++i) {  // small classes live in slabs
     while (free_[i]) {
       void* next = *static_cast<void**>(free_[i]);
       std::free(free_[i]);
@@ -93,6 +115,10 @@ void StoragePool::trim() {
     }
   }
   st_.bytes_cached = 0;
+  for (int i = 0; i <= class_index(kSmallMax); ++i) {
+    const size_t cap = i == 0 ? kMinBlock : (size_t{1} << (8 + (i - 1) / 4)) + ((i - 1) % 4 + 1) * (size_t{1} << (6 + (i - 1) / 4));
+    for (void* b = free_[i]; b; b = *static_cast<void**>(b)) st_.bytes_cached += cap;
+  }
 }
 
 Storage* Storage::create(size_t bytes) {

@@ -19,6 +19,7 @@ int cmd_adapt(int argc, char** argv);
 int cmd_demo(int argc, char** argv);
 int cmd_table(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
+int cmd_soak(int argc, char** argv);
 
 const std::vector<Command>& commands() {
   static const std::vector<Command> list = {
@@ -26,6 +27,7 @@ const std::vector<Command>& commands() {
       {"demo", "the main job: pre-train (or reuse) the source models, then Source vs CoMAC over s2s", cmd_demo},
       {"table", "every method over s2s and s2w, forward and reversed: the paper's Table 1 (--ablations too)", cmd_table},
       {"sweep", "search learning rates for a method and report the best", cmd_sweep},
+      {"soak", "long adaptation run: checks flat memory, no steady-state allocation, flat ms/frame", cmd_soak},
       {"adapt", "adapt the source models over a benchmark stream (CoMAC or a baseline) and score it one-pass", cmd_adapt},
       {"eval", "score source models without adaptation over a benchmark stream or a SemanticKITTI folder", cmd_eval},
       {"sim", "render a benchmark stream (sim-kitti, s2s, s2w): pictures, PLY, SemanticKITTI layout", cmd_sim},

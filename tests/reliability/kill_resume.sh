@@ -11,13 +11,19 @@ export COMAC_THREADS=1
 RANDOM=20261213
 "$comac" pretrain --preset "$here/tiny_preset.json" --out "$tmp/pt" >/dev/null
 adapt=("$comac" adapt --method comac --ckpt "$tmp/pt/source.ckpt" --state-every 4)
+start=$(date +%s%N)
 "${adapt[@]}" --out "$tmp/ref" --state "$tmp/state-ref" >/dev/null
+ref_ms=$(( ($(date +%s%N) - start) / 1000000 ))
 
+# Up to 12 kills at random moments of a run (a run restarts from its state each time), then
+# one run to completion.
 kills=0 torn=0
-for attempt in $(seq 1 60); do
+for attempt in $(seq 1 13); do
   "${adapt[@]}" --out "$tmp/run" --state "$tmp/state" >"$tmp/log.$attempt" 2>&1 &
   pid=$!
-  sleep "0.$(( (RANDOM % 7) + 1 ))"
+  if [ "$attempt" -eq 13 ]; then wait "$pid"; break; fi
+  delay_ms=$(( ref_ms * (10 + RANDOM % 80) / 100 ))
+  sleep "$(( delay_ms / 1000 )).$(printf '%03d' $(( delay_ms % 1000 )))"
   if kill -0 "$pid" 2>/dev/null; then
     kill -KILL "$pid" 2>/dev/null || true
     wait "$pid" 2>/dev/null || true

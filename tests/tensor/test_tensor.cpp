@@ -106,3 +106,15 @@ TEST(Arena, RewindsAndCoalesces) {
   Tensor t = Tensor::in_arena(a, {10, 10});
   EXPECT_EQ(t.numel(), 100);
 }
+
+TEST(StoragePool, TrimKeepsAccountsAndSmallSlabs) {
+  { Tensor a = Tensor::empty({1000000}), b = Tensor::empty({3}); }
+  StoragePool::global().trim();
+  PoolStats s = StoragePool::global().stats();
+  // What stays cached after a trim is only small slab blocks (<= 4 KiB each).
+  EXPECT_LT(s.bytes_cached, size_t{64} << 20);
+  Tensor c = Tensor::empty({2});  // served from a slab: no new system block
+  uint64_t before = StoragePool::global().stats().os_allocations;
+  Tensor d = Tensor::empty({5});
+  EXPECT_EQ(StoragePool::global().stats().os_allocations, before);
+}

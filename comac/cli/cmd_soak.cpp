@@ -1,0 +1,108 @@
+// comac soak: a long adaptation run that checks what a device in a car needs for days —
+// resident memory flat after warm-up, no heap allocation in the steady-state frame loop,
+// ms/frame flat. One pass of the benchmark stream is rendered once and replayed in a loop
+// (domains keep changing), so the simulator's scene builds stay out of the measured loop.
+#include <chrono>
+#include <cstdio>
+
+#include "autograd/tape.h"
+#include "comac/cli/adapt_common.h"
+#include "comac/cli/args.h"
+#include "comac/eval/segment_eval.h"
+#include "comac/methods/method.h"
+#include "tensor/alloc_counter.h"
+#include "tensor/storage.h"
+#include "tensor/threads.h"
+
+namespace comac::cli {
+
+int cmd_soak(int argc, char** argv) {
+  Args args("soak", "long adaptation run: memory, allocations and ms/frame must stay flat");
+  args.option("ckpt", "", "source checkpoint (default: runs/embedded/source.ckpt)")
+      .option("method", "comac", "method")
+      .option("bench", "s2s", "benchmark whose frames are replayed")
+      .option("frames", "10000", "frames to adapt on")
+      .option("warmup", "100", "frames before the steady state is measured")
+      .option("window", "500", "frames per ms/frame window")
+      .option("json", "", "write the figures to this file (default: runs/soak.json)")
+      .option("threads", "", "threads (default: COMAC_THREADS or 2)");
+  if (!args.parse(argc, argv)) return 0;
+  if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
+  const std::string ckpt = args.get("ckpt").empty() ? "runs/embedded/source.ckpt" : args.get("ckpt");
+  models::SourceModel src = load_source_for_adapt(ckpt);
+  const int64_t total = args.get_int("frames"), warmup = args.get_int("warmup"), window = args.get_int("window");
+  COMAC_CHECK(total > warmup && warmup >= 1 && window >= 1, "comac soak: need frames > warmup >= 1 and window >= 1");
+  data::Stream stream = target_stream(src.preset, args.get("bench"), false, 0);
+  std::vector<data::Frame> frames;
+  data::Frame f;
+  while (stream.next(f)) frames.push_back(f);
+  COMAC_CHECK(!frames.empty(), "comac soak: the stream has no frames");
+  const std::string name = args.get("method");
+  const json::Value settings = src.preset.adapt.has(name) ? src.preset.adapt.at(name) : json::Value();
+  std::unique_ptr<methods::Method> m = methods::make_method(name, src, settings, 1);
+  std::printf("comac soak: %s, %lld frames replaying %zu frames of %s, %d threads\n", name.c_str(), (long long)total,
+              frames.size(), args.get("bench").c_str(), num_threads());
+
+  eval::ModalityScores scores;
+  int64_t rss_warm = 0, news_warm = 0, blocks_warm = 0, rss_max = 0;
+  std::vector<double> window_ms;
+  window_ms.reserve(static_cast<size_t>(total / window + 1));  // the loop itself must not allocate
+  double acc_ms = 0;
+  int64_t skipped = 0;
+  for (int64_t i = 0; i < total; ++i) {
+    const data::Frame& fr = frames[static_cast<size_t>(i) % frames.size()];
+    const auto t0 = std::chrono::steady_clock::now();
+    methods::FrameResult r = m->step(fr);
+    ag::tape().reset();
+    eval::score_frame(scores, r.prob2d, r.prob3d, fr.labels);
+    acc_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    skipped += r.skipped;
+    if (i + 1 == warmup) {
+      rss_warm = resident_bytes();
+      news_warm = new_calls();
+      blocks_warm = static_cast<int64_t>(StoragePool::global().stats().os_allocations);
+    }
+    if (i + 1 > warmup) rss_max = std::max(rss_max, resident_bytes());
+    if ((i + 1) % window == 0) {
+      window_ms.push_back(acc_ms / window);
+      acc_ms = 0;
+      std::printf("  frames %6lld  %.1f ms/frame  RSS %.1f MB  xM mIoU %.1f\n", (long long)(i + 1), window_ms.back(),
+                  resident_bytes() / 1048576.0, 100 * scores.cxm.miou());
+      std::fflush(stdout);
+    }
+  }
+  const int64_t news = new_calls() - news_warm;
+  const int64_t blocks = static_cast<int64_t>(StoragePool::global().stats().os_allocations) - blocks_warm;
+  const double growth = rss_warm > 0 ? static_cast<double>(rss_max - rss_warm) / rss_warm : 0.0;
+  double ms_first = window_ms.size() > 1 ? window_ms[1] : (window_ms.empty() ? 0 : window_ms[0]);
+  double ms_last = window_ms.empty() ? 0 : window_ms.back();
+  const bool ok_mem = growth < 0.01, ok_alloc = news == 0 && blocks == 0;
+  const bool ok_time = ms_first <= 0 || ms_last <= 1.2 * ms_first;
+  std::printf("\nRSS after frame %lld: %.1f MB, largest after: %.1f MB (growth %.3f%%, target < 1%%): %s\n",
+              (long long)warmup, rss_warm / 1048576.0, rss_max / 1048576.0, 100 * growth, ok_mem ? "ok" : "FAILED");
+  std::printf("heap allocations after warm-up: %lld operator new, %lld new storage blocks (target 0): %s\n",
+              (long long)news, (long long)blocks, ok_alloc ? "ok" : "FAILED");
+  std::printf("ms/frame: %.1f in the second window, %.1f in the last (target: within 20%%): %s\n", ms_first, ms_last,
+              ok_time ? "ok" : "FAILED");
+  json::Value v = json::Value::object();
+  v["method"] = name;
+  v["checkpoint"] = ckpt;
+  v["frames"] = total;
+  v["warmup"] = warmup;
+  v["threads"] = static_cast<int64_t>(num_threads());
+  v["rss_after_warmup_bytes"] = rss_warm;
+  v["rss_max_after_warmup_bytes"] = rss_max;
+  v["rss_growth"] = growth;
+  v["operator_new_after_warmup"] = news;
+  v["storage_blocks_after_warmup"] = blocks;
+  json::Value w = json::Value::array();
+  for (double x : window_ms) w.push_back(x);
+  v["ms_per_frame_windows"] = w;
+  v["skipped_updates"] = skipped;
+  v["xm_miou"] = 100 * scores.cxm.miou();
+  v["pass"] = ok_mem && ok_alloc && ok_time;
+  json::write_file(args.get("json").empty() ? "runs/soak.json" : args.get("json"), v);
+  return ok_mem && ok_alloc && ok_time ? 0 : 1;
+}
+
+}  // namespace comac::cli
