@@ -52,3 +52,8 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
                              ${CMAKE_CURRENT_SOURCE_DIR}/reliability WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(Soak PROPERTIES LABELS soak TIMEOUT 7200)
 endif()
+if(COMAC_TEST_SCOPE STREQUAL "all")
+  add_test(NAME ThreadControl COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability/threads.sh $<TARGET_FILE:comac_cli>
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/reliability)
+  set_tests_properties(ThreadControl PROPERTIES LABELS reliability TIMEOUT 600)
+endif()
