@@ -54,6 +54,8 @@ target_compile_definitions(comac_build_flags INTERFACE COMAC_ARCH_NAME="${COMAC_
   COMAC_VERSION="${PROJECT_VERSION}")
 set_target_properties(comac_build_flags PROPERTIES EXPORT_NAME build_flags)
 
+# Before the libraries: their install include path uses CMAKE_INSTALL_INCLUDEDIR.
+include(GNUInstallDirs)
 include(cmake/comac_library.cmake)
 
 # ---- the layers, each one library, imports pointing down only ---------------
@@ -73,7 +75,6 @@ if(COMAC_BUILD_BENCH)
 endif()
 
 # ---- install as a CMake package: find_package(comac) -> comac::comac --------
-include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 install(TARGETS comac_tensor comac_kernels comac_sparse_conv comac_autograd comac_lib
         EXPORT comacTargets
