@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""Runs a Google Benchmark binary on a shared machine: before each repetition it waits until
-the CPUs are idle (other jobs take < 10% over one second), runs one repetition per benchmark
-and keeps the fastest of N (interference only ever adds time). Writes the merged JSON.
+"""Runs a Google Benchmark binary on a shared machine: each benchmark on its own, started only
+when the CPUs are idle (other jobs take < 10% over half a second), N times, keeping the
+fastest run (interference only ever adds time). Writes the merged JSON.
 
 usage: bench_quiet.py BINARY FILTER OUT.json [REPS]
 """
-import json, subprocess, sys, time
+import json, re, subprocess, sys, time
 
 
 def busy_fraction(interval=1.0):
@@ -22,18 +22,23 @@ def busy_fraction(interval=1.0):
 def main():
     binary, flt, out = sys.argv[1:4]
     reps = int(sys.argv[4]) if len(sys.argv) > 4 else 5
+    names = subprocess.run([binary, f"--benchmark_filter={flt}", "--benchmark_list_tests"], check=True,
+                           capture_output=True, text=True).stdout.split()
+    names = [n for n in names if n.startswith("BM_")]
     best, context = {}, None
     for r in range(reps):
-        for _ in range(120):  # wait at most ~2 minutes for a quiet moment
-            if busy_fraction() < 0.10:
-                break
-        res = json.loads(subprocess.run([binary, f"--benchmark_filter={flt}", "--benchmark_format=json"],
-                                        check=True, capture_output=True, text=True).stdout)
-        context = res["context"]
-        for b in res["benchmarks"]:
-            k = b["name"]
-            if k not in best or b["real_time"] < best[k]["real_time"]:
-                best[k] = b
+        for name in names:
+            for _ in range(240):  # wait at most ~2 minutes for a quiet moment
+                if busy_fraction(0.5) < 0.10:
+                    break
+            res = json.loads(subprocess.run([binary, "--benchmark_filter=^" + re.escape(name) + "$",
+                                             "--benchmark_format=json"],
+                                            check=True, capture_output=True, text=True).stdout)
+            context = res["context"]
+            for b in res["benchmarks"]:
+                k = b["name"]
+                if k not in best or b["real_time"] < best[k]["real_time"]:
+                    best[k] = b
     context["selection"] = f"fastest of {reps} runs, each started on idle CPUs"
     with open(out, "w") as f:
         json.dump({"context": context, "benchmarks": list(best.values())}, f, indent=1)

@@ -116,19 +116,19 @@ constexpr int64_t kWeightChunk = 2048;  // pairs per GEMM of the weight gradient
 
 }  // namespace
 
-int64_t conv_tile_rows(int64_t n_out, int64_t pairs, int64_t cin, int64_t cout) {
-  // The tile's output, gather and product buffers within ~192 KiB (L2), at least 64 rows.
-  const int64_t per_row = (std::max(cin, cout) + 2 * cout) * 4;
-  int64_t t = std::max<int64_t>(64, 196608 / std::max<int64_t>(per_row, 1));
-  (void)n_out;
-  (void)pairs;
-  return t;
+int64_t conv_tile_rows(int64_t n_out) {
+  // From BM_LevelSubmConv (the UNetSCN levels of the bench-scan frame, 16..224 channels,
+  // 440..20,079 sites): one thread is 3-10% faster at 512-2048 rows a tile than at 64-256 (the
+  // per-offset GEMMs get longer), and the time is flat from 512 to 2048; beyond that the tile
+  // falls out of L2. At least 8 tiles keep two threads balanced under dynamic scheduling. The
+  // tile depends on the shape only, never on the thread count.
+  return std::clamp<int64_t>((n_out + 7) / 8, 64, 2048);
 }
 
 void sparse_conv_forward(float* out, const float* in, const float* w, const RuleView& v, const ConvDims& d,
                          const ConvTuning& t) {
   check_view(v, d, "sparse_conv_forward");
-  const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(v.n_out, v.pairs(), d.cin, d.cout);
+  const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(v.n_out);
   conv_tiled(out, in, w, v, d.cin, d.cout, false, false, tile);
 }
 
@@ -136,7 +136,7 @@ void sparse_conv_backward_input(float* din, const float* dout, const float* w, c
                                 const ConvTuning& t) {
   check_view(v, d, "sparse_conv_backward_input");
   const RuleView s = v.swapped();
-  const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(s.n_out, s.pairs(), d.cout, d.cin);
+  const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(s.n_out);
   conv_tiled(din, dout, w, s, d.cout, d.cin, true, true, tile);
 }
 

@@ -46,11 +46,12 @@ struct ConvDims {
   int64_t cin = 0, cout = 0, volume = 0;  // W is [volume, cin, cout]
 };
 
-// Tuning of the fast path: 0 picks the output tile from the shape (conv_tile_rows).
+// Tuning of the fast path: 0 picks the output tile from the shape (conv_tile_rows). A tile of
+// n_out rows is the plain per-offset gather-GEMM-scatter (one GEMM per offset).
 struct ConvTuning {
   int64_t tile_rows = 0;
 };
-int64_t conv_tile_rows(int64_t n_out, int64_t pairs, int64_t cin, int64_t cout);
+int64_t conv_tile_rows(int64_t n_out);
 
 // out [n_out, cout] = sum over offsets (overwritten); in [n_in, cin]; w [volume, cin, cout].
 void sparse_conv_forward(float* out, const float* in, const float* w, const RuleView& v, const ConvDims& d,

@@ -1,5 +1,7 @@
 #include "autograd/ops/sparse.h"
 
+#include <cstring>
+
 #include "autograd/tape.h"
 #include "sparse_conv/conv.h"
 #include "tensor/threads.h"
@@ -47,6 +49,10 @@ SparseTensor sparse_input(const Var& point_features, const sp::Voxelization& vox
   COMAC_CHECK(maps.has_frame() && maps.num_sites(0) == vox.num_voxels, "sparse_input: the map cache holds ",
               maps.has_frame() ? maps.num_sites(0) : 0, " level-0 sites for ", vox.num_voxels,
               " voxels (reset it with the voxelization's keys)");
+  const sp::KeyTensor& k0 = maps.keys(0);
+  COMAC_CHECK(k0.shares_storage(vox.keys) ||
+                  std::memcmp(k0.data(), vox.keys.data(), sizeof(uint64_t) * static_cast<size_t>(k0.numel())) == 0,
+              "sparse_input: the map cache's level-0 sites are not the voxelization's voxels");
   const int64_t C = point_features.size(1);
   Tensor y = Tensor::empty({vox.num_voxels, C});
   sp::voxel_mean_forward(y.data(), point_features.value().data(), vox, C);

@@ -182,10 +182,10 @@ static void BM_LevelSubmConv(benchmark::State& state) {
   }
   state.counters["FLOP/s"] = benchmark::Counter(6.0 * v.pairs() * cin * a, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["sites"] = static_cast<double>(v.n_out);
-  state.counters["tile_default"] = static_cast<double>(conv_tile_rows(v.n_out, v.pairs(), cin, a));
+  state.counters["tile_default"] = static_cast<double>(conv_tile_rows(v.n_out));
 }
 BENCHMARK(BM_LevelSubmConv)
     ->ArgNames({"frame", "level", "wide", "tile", "threads"})
-    ->ArgsProduct({{0}, {0, 1, 2, 3, 4, 5}, {0, 1}, {0, 64, 128, 256, 512, 1024, 2048, 4096}, {1}})
+    ->ArgsProduct({{0}, {0, 1, 2, 3, 4, 5}, {0, 1}, {0, 64, 128, 256, 512, 1024, 2048, 4096}, {1, 2}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);

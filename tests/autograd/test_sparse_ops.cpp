@@ -101,6 +101,18 @@ TEST(SparseOps, MisuseIsAClearError) {
   EXPECT_THROW(subm_conv3d({Var(Tensor::zeros({N, 3})), 0, &maps}, w8), Error) << "kernel volume";
   EXPECT_THROW(sparse_deconv3d({Var(Tensor::zeros({N, 3})), 0, &maps}, w8), Error) << "no finer level";
   EXPECT_THROW(subm_conv3d({Var(Tensor::zeros({N, 3})), 0, nullptr}, w27), Error);
+  // An input layer on a cache that holds other sites (same count) is caught.
+  float pts[] = {0, 0, 0, 1, 1, 1};
+  Voxelization vox;
+  CoordHashTable t;
+  voxelize(vox, t, pts, 2, 3);
+  MapCache other;
+  KeyTensor k = vox.keys.clone();
+  k[1] += 1;
+  other.reset(k);
+  EXPECT_THROW(sparse_input(Var(Tensor::full({2, 1}, 1.0f)), vox, other), Error);
+  other.reset(vox.keys.clone());
+  EXPECT_NO_THROW(sparse_input(Var(Tensor::full({2, 1}, 1.0f)), vox, other));
 }
 
 TEST(SparseModules, InitialisationIsHeNormalOverTheKernelFanIn) {
