@@ -44,25 +44,32 @@ void counters(benchmark::State& state, models::UNetSCN& net, double passes) {
 }
 }  // namespace
 
+// Args: frame, threads, tape (0: under NoGradGuard, inference; 1: recording the backward as
+// training does, the tape dropped after each forward).
 static void BM_UNetSCNForward(benchmark::State& state) {
   const bench::BenchFrame& f = bench::bench_frame(state.range(0));
+  const bool record = state.range(2) != 0;
   Rng rng(1);
   models::UNetSCNConfig cfg;
   cfg.voxelize.shift_to_min = f.shift_to_min;
   models::UNetSCN net(cfg, rng);
   setup(state, f);
-  for (int warm = 0; warm < 2; ++warm) {  // pool blocks, tables, arenas
+  auto forward = [&] {
     ag::NoGradGuard g;
-    net.forward(f.points);
-  }
-  for (auto _ : state) {
-    ag::NoGradGuard g;
+    if (record) ag::tape().set_grad_enabled(true);
     ag::Var out = net.forward(f.points);
     benchmark::DoNotOptimize(out.value().data());
-  }
+    ag::tape().reset();
+  };
+  for (int warm = 0; warm < 2; ++warm) forward();  // pool blocks, tables, arenas
+  for (auto _ : state) forward();
   counters(state, net, 1.0);
 }
-BENCHMARK(BM_UNetSCNForward)->ArgNames({"frame", "threads"})->ArgsProduct({{0, 1, 2}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_UNetSCNForward)
+    ->ArgNames({"frame", "threads", "tape"})
+    ->ArgsProduct({{0, 1, 2}, {1, 2}, {0, 1}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 // Forward with the tape, backward of a scalar loss on the features, one Adam step.
 static void BM_UNetSCNTrainStep(benchmark::State& state) {
