@@ -3,8 +3,8 @@
 // Layout, bit 63 down to 0:   0 | batch (9 bits) | x + 2^17 (18) | y + 2^17 (18) | z + 2^17 (18)
 // Each coordinate is biased into [0, 2^18), so the numeric order of keys is the lexicographic
 // order of (batch, x, y, z): sorting keys sorts sites, and a neighbour at offset (dx, dy, dz)
-// of an interior site is key + dx*2^36 + dy*2^18 + dz. Bit 63 is always 0, so ~0 never is a
-// key (the hash table's empty marker). Packing a value outside the limits is a comac::Error:
+// of an interior site is key + dx*2^36 + dy*2^18 + dz. Bit 63 is always 0. Packing a value
+// outside the limits is a comac::Error:
 // a coordinate is never wrapped into a neighbouring field.
 #pragma once
 #include <cstdint>

@@ -19,8 +19,7 @@ TEST(Coords, PackUnpackExactAtAndInsideTheLimits) {
         for (int32_t z : vals) {
           const uint64_t k = pack_key(b, x, y, z);
           EXPECT_EQ(unpack_key(k), (Coord{b, x, y, z}));
-          EXPECT_EQ(k >> 63, 0u) << "bit 63 stays free for the empty marker";
-          EXPECT_NE(k, CoordHashTable::kEmpty);
+          EXPECT_EQ(k >> 63, 0u) << "bit 63 stays free";
         }
 }
 
@@ -138,7 +137,7 @@ TEST(HashTable, NeverMergesKeysThatShareHashBits) {
   EXPECT_EQ(t.find(pack_key(1, 0, 0, 0)), -1);
 }
 
-TEST(HashTable, ClearKeepsCapacityAndEmptyKeyIsRejected) {
+TEST(HashTable, ClearKeepsCapacityAndAnyKeyIsStorable) {
   CoordHashTable t(1000);
   const int64_t cap = t.capacity();
   for (int i = 0; i < 1000; ++i) t.insert(pack_key(0, i, -i, 0), i);
@@ -147,8 +146,11 @@ TEST(HashTable, ClearKeepsCapacityAndEmptyKeyIsRejected) {
   EXPECT_EQ(t.size(), 0);
   EXPECT_EQ(t.capacity(), cap);
   EXPECT_EQ(t.find(pack_key(0, 5, -5, 0)), -1);
-  EXPECT_THROW(t.insert(CoordHashTable::kEmpty, 1), Error);
-  EXPECT_EQ(t.find(CoordHashTable::kEmpty), -1);
+  EXPECT_EQ(t.find(~uint64_t{0}), -1);
+  t.insert(~uint64_t{0}, 7);  // every 64-bit value is a key (emptiness lives in the tags)
+  t.insert(0, 8);
+  EXPECT_EQ(t.find(~uint64_t{0}), 7);
+  EXPECT_EQ(t.find(0), 8);
   EXPECT_THROW(t.reserve(CoordHashTable::kMaxCapacity), Error) << "beyond the largest table is a clear error";
 }
 
