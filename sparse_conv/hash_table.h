@@ -22,6 +22,11 @@ class CoordHashTable {
   static constexpr int64_t kBatch = 64;  // keys per round of find_batch
 
   explicit CoordHashTable(int64_t expected_keys = 0);
+  // Tensors are shared handles: a copy would alias the slots, so a table only moves.
+  CoordHashTable(const CoordHashTable&) = delete;
+  CoordHashTable& operator=(const CoordHashTable&) = delete;
+  CoordHashTable(CoordHashTable&&) = default;
+  CoordHashTable& operator=(CoordHashTable&&) = default;
 
   // Empties the table, keeping its capacity.
   void clear();

@@ -14,6 +14,9 @@ namespace comac::sparse {
 class MapCache {
  public:
   static constexpr int kMaxLevels = 16;
+  MapCache() = default;
+  MapCache(const MapCache&) = delete;  // it owns its tables (see CoordHashTable)
+  MapCache& operator=(const MapCache&) = delete;
 
   // A new frame: level 0 = keys (unique, ascending; checked). When `filled` holds exactly
   // keys[i] -> i (the voxelizer's table) it is swapped in instead of being rebuilt.
