@@ -119,6 +119,13 @@ TEST(UNetSCN, WarmFrameLoopAllocatesNothing) {
   step(frames[1]);
   step(frames[0]);
   EXPECT_EQ(test::operator_new_calls() - news, 0u) << "operator new in a warm frame";
+  // Five frames, forward and backward: every map built once per frame and level.
+  for (int l = 0; l < 4; ++l) {
+    EXPECT_EQ(net.maps().builds(l).subm, 5) << "level " << l;
+    if (l < 3) {
+      EXPECT_EQ(net.maps().builds(l).down, 5) << "level " << l;
+    }
+  }
   EXPECT_EQ(StoragePool::global().stats().os_allocations - os, 0u) << "pool blocks taken from the system";
 }
 
