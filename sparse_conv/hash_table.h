@@ -53,17 +53,12 @@ class CoordHashTable {
   }
   // Looks up n keys into out[0..n) (-1 when absent). The home tags of a batch are read
   // together with no branch on their outcome, so their cache misses overlap; only keys whose
-  // home slot holds a matching tag or another key take the walking path.
+  // home slot is taken (by them or another key) walk on.
   void find_batch(const uint64_t* keys, int32_t* out, int64_t n) const {
     for (; n > kBatch; n -= kBatch, keys += kBatch, out += kBatch) find_batch(keys, out, kBatch);
     const uint8_t* tags = tags_.data();
     uint8_t home[kBatch];
-    uint64_t slot[kBatch];
-    for (int64_t i = 0; i < n; ++i) {
-      const uint64_t h = hash(keys[i]);
-      slot[i] = h >> shift_;
-      home[i] = tags[slot[i]];
-    }
+    for (int64_t i = 0; i < n; ++i) home[i] = tags[hash(keys[i]) >> shift_];
     for (int64_t i = 0; i < n; ++i) out[i] = home[i] == 0 ? -1 : find(keys[i]);
   }
   int32_t& value_at(int64_t slot) { return vals_.data()[slot]; }
