@@ -75,6 +75,8 @@ void conv_tiled(float* out, const float* in, const float* w, const RuleView& v, 
   if (n_out == 0 || co == 0) return;
   const int64_t tiles = (n_out + tile - 1) / tile;
   const int64_t wsize = ci * co;
+  // Always a parallel region, even for one tile: inside a team of one, Eigen would fork its
+  // own threads for the GEMMs (and change their blocking, hence their rounding).
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
   for (int64_t t = 0; t < tiles; ++t) {
     const int64_t r0 = t * tile, r1 = std::min(n_out, r0 + tile), rows = r1 - r0;
@@ -147,6 +149,7 @@ void sparse_conv_backward_weight(float* dw, const float* in, const float* dout, 
   if (wsize == 0) return;
   const int has_id = v.identity_weight >= 0 ? 1 : 0;
   const int tasks = has_id + v.num_entries;
+  // Always a parallel region: see conv_tiled.
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
   for (int task = 0; task < tasks; ++task) {
     if (task < has_id) {

@@ -52,7 +52,7 @@ void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHa
   for (int h = 0; h < H; ++h) delta[h] = key_delta(subm_dx(h), subm_dy(h), subm_dz(h));
 
   // Pass 1: look up the half neighbours of every site; count hits per chunk and offset.
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (chunks > 1)
   for (int64_t c = 0; c < chunks; ++c) {
     int64_t cnt[H] = {};
     const int64_t i1 = std::min(n, (c + 1) * kSiteChunk);
@@ -83,7 +83,7 @@ void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHa
   map.pairs = IntTensor::empty({std::max<int64_t>(2 * map.start[H], 1)});
 
   // Pass 2: each chunk writes its pairs at its own positions, sites ascending.
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (chunks > 1)
   for (int64_t c = 0; c < chunks; ++c) {
     int64_t at[H];
     for (int h = 0; h < H; ++h) at[h] = pos[c * H + h] - map.start[h];
@@ -118,7 +118,7 @@ void build_down_map(DownMap& map, KeyTensor& parent_keys, CoordHashTable& parent
   int64_t* pos = arena.alloc<int64_t>(static_cast<size_t>(std::max<int64_t>(chunks, 1) * K));
 
   // Parent key and parity of every child; counts per chunk and parity.
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (chunks > 1)
   for (int64_t c = 0; c < chunks; ++c) {
     int64_t cnt[K] = {};
     const int64_t i1 = std::min(n, (c + 1) * kSiteChunk);
@@ -151,7 +151,7 @@ void build_down_map(DownMap& map, KeyTensor& parent_keys, CoordHashTable& parent
 
   chunk_positions(pos, map.start, counts, chunks, K);
   map.pairs = IntTensor::empty({std::max<int64_t>(2 * n, 1)});
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (chunks > 1)
   for (int64_t c = 0; c < chunks; ++c) {
     int64_t at[K];
     for (int o = 0; o < K; ++o) at[o] = pos[c * K + o] - map.start[o];

@@ -100,6 +100,7 @@ void voxelize(Voxelization& out, CoordHashTable& table, const float* points, int
 
 namespace {
 constexpr int64_t kVoxelChunk = 1024;
+constexpr int64_t kSerialElements = 1 << 16;  // below this a copy loop is cheaper than a fork/join
 
 void check_features(const Voxelization& v, int64_t C, const char* what) {
   COMAC_CHECK(C >= 0, what, ": negative channel count ", C);
@@ -125,7 +126,7 @@ void voxel_mean_forward(float* vox, const float* feat, const Voxelization& v, in
   const int64_t V = v.num_voxels, chunks = (V + kVoxelChunk - 1) / kVoxelChunk;
   const int32_t* vs = v.voxel_start.data();
   const int32_t* vp = v.voxel_points.data();
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (chunks > 1)
   for (int64_t ch = 0; ch < chunks; ++ch) {
     Arena& arena = thread_arena();
     const int64_t v1 = std::min(V, (ch + 1) * kVoxelChunk);
@@ -164,7 +165,7 @@ void voxel_mean_backward(float* dfeat, const float* dvox, const Voxelization& v,
   const int64_t N = v.num_points;
   const int32_t* pv = v.point_voxel.data();
   const int32_t* vs = v.voxel_start.data();
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kSerialElements)
   for (int64_t i = 0; i < N; ++i) {
     const int32_t vx = pv[i];
     if (vx < 0) continue;
@@ -179,7 +180,7 @@ void devoxelize_forward(float* out, const float* vox, const Voxelization& v, int
   check_features(v, C, "devoxelize_forward");
   const int64_t N = v.num_points;
   const int32_t* pv = v.point_voxel.data();
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kSerialElements)
   for (int64_t i = 0; i < N; ++i) {
     float* d = out + i * C;
     if (pv[i] < 0) {
@@ -196,7 +197,7 @@ void devoxelize_backward(float* dvox, const float* dout, const Voxelization& v, 
   const int64_t V = v.num_voxels;
   const int32_t* vs = v.voxel_start.data();
   const int32_t* vp = v.voxel_points.data();
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (V * C > kSerialElements)
   for (int64_t i = 0; i < V; ++i) {
     float* d = dvox + i * C;
     for (int32_t k = vs[i]; k < vs[i + 1]; ++k) {

@@ -109,7 +109,7 @@ SparseTensor join_features(const SparseTensor& a, const SparseTensor& b) {
   const float* pa = a.features.value().data();
   const float* pb = b.features.value().data();
   float* py = y.data();
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > (1 << 16))
   for (int64_t i = 0; i < N; ++i) {
     for (int64_t c = 0; c < ca; ++c) py[i * C + c] = pa[i * ca + c];
     for (int64_t c = 0; c < cb; ++c) py[i * C + ca + c] = pb[i * cb + c];
@@ -119,7 +119,7 @@ SparseTensor join_features(const SparseTensor& a, const SparseTensor& b) {
                         const float* g = out->grad.data();
                         float* ga = fa.requires_grad() ? fa.grad_buffer().data() : nullptr;
                         float* gb = fb.requires_grad() ? fb.grad_buffer().data() : nullptr;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > (1 << 16))
                         for (int64_t i = 0; i < N; ++i) {
                           if (ga)
                             for (int64_t c = 0; c < ca; ++c) ga[i * ca + c] += g[i * C + c];
