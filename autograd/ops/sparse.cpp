@@ -1,5 +1,7 @@
 #include "autograd/ops/sparse.h"
 
+#include <cstring>
+
 #include "autograd/tape.h"
 #include "sparse_conv/conv.h"
 #include "tensor/threads.h"
@@ -47,6 +49,10 @@ SparseTensor sparse_input(const Var& point_features, const sp::Voxelization& vox
   COMAC_CHECK(maps.has_frame() && maps.num_sites(0) == vox.num_voxels, "sparse_input: the map cache holds ",
               maps.has_frame() ? maps.num_sites(0) : 0, " level-0 sites for ", vox.num_voxels,
               " voxels (reset it with the voxelization's keys)");
+  const sp::KeyTensor& k0 = maps.keys(0);
+  COMAC_CHECK(k0.shares_storage(vox.keys) ||
+                  std::memcmp(k0.data(), vox.keys.data(), sizeof(uint64_t) * static_cast<size_t>(k0.numel())) == 0,
+              "sparse_input: the map cache's level-0 sites are not the voxelization's voxels");
   const int64_t C = point_features.size(1);
   Tensor y = Tensor::empty({vox.num_voxels, C});
   sp::voxel_mean_forward(y.data(), point_features.value().data(), vox, C);
@@ -103,7 +109,7 @@ SparseTensor join_features(const SparseTensor& a, const SparseTensor& b) {
   const float* pa = a.features.value().data();
   const float* pb = b.features.value().data();
   float* py = y.data();
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > (1 << 16))
   for (int64_t i = 0; i < N; ++i) {
     for (int64_t c = 0; c < ca; ++c) py[i * C + c] = pa[i * ca + c];
     for (int64_t c = 0; c < cb; ++c) py[i * C + ca + c] = pb[i * cb + c];
@@ -113,7 +119,7 @@ SparseTensor join_features(const SparseTensor& a, const SparseTensor& b) {
                         const float* g = out->grad.data();
                         float* ga = fa.requires_grad() ? fa.grad_buffer().data() : nullptr;
                         float* gb = fb.requires_grad() ? fb.grad_buffer().data() : nullptr;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > (1 << 16))
                         for (int64_t i = 0; i < N; ++i) {
                           if (ga)
                             for (int64_t c = 0; c < ca; ++c) ga[i * ca + c] += g[i * C + c];
