@@ -1,5 +1,6 @@
 #include "autograd/tape.h"
 
+#include <chrono>
 #include <new>
 
 #include "tensor/error.h"
@@ -65,7 +66,15 @@ void Tape::run_reverse() {
   for (size_t i = fns_.size(); i-- > 0;) {
     Function* f = fns_[i];
     Node* out = f->out.node();
-    if (out->grad.defined()) f->backward(out);
+    if (out->grad.defined()) {
+      if (OpProfile* p = active_profile()) {
+        const auto t0 = std::chrono::steady_clock::now();
+        f->backward(out);
+        p->add_backward(out->op, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      } else {
+        f->backward(out);
+      }
+    }
     detail::function_free(f);
   }
   fns_.clear();

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "autograd/profile.h"
 #include "autograd/var.h"
 
 namespace comac::ag {
@@ -98,6 +99,7 @@ inline bool needs_grad(std::initializer_list<const Var*> inputs) {
 // inputs that require a gradient.
 template <class Fn>
 Var make_result(const char* op, Tensor value, bool requires_grad, Fn&& backward) {
+  if (OpProfile* p = active_profile()) p->charge_forward(op);
   Var out = Var::make(std::move(value), requires_grad, op);
   if (requires_grad) tape().record(out, std::forward<Fn>(backward));
   return out;

@@ -95,6 +95,11 @@ void StoragePool::trim() {
   st_.bytes_cached = 0;
 }
 
+void StoragePool::reset_peak() {
+  std::lock_guard<std::mutex> lock(mu_);
+  st_.peak_bytes = st_.bytes_in_use + st_.bytes_cached;
+}
+
 Storage* Storage::create(size_t bytes) {
   size_t cap = 0;
   void* block = StoragePool::global().allocate(bytes + kHeader, &cap);

@@ -30,6 +30,8 @@ class StoragePool {
   PoolStats stats() const;
   // Gives every cached block back to the system.
   void trim();
+  // Restarts the high-water mark at what the pool holds now (benchmarks measuring one loop).
+  void reset_peak();
   static size_t size_class(size_t bytes);  // the capacity a request of `bytes` gets
 
  private:

@@ -11,6 +11,13 @@ namespace k = comac::kernels;
 
 namespace {
 const float* data_or_null(const Var& v) { return v.defined() ? v.value().data() : nullptr; }
+// The op name says the kernel family, so that a profile separates the 3x3 convs from the rest.
+const char* conv2d_op_name(const k::Conv2dShape& s) {
+  if (s.Kh == 3 && s.Kw == 3) return s.stride_h == 1 && s.stride_w == 1 ? "conv2d 3x3/1" : "conv2d 3x3/2";
+  if (s.Kh == 1 && s.Kw == 1) return "conv2d 1x1";
+  if (s.Kh == 7 && s.Kw == 7) return "conv2d 7x7";
+  return "conv2d";
+}
 }  // namespace
 
 Var conv2d(const Var& x, const Var& w, const Var& b, int64_t stride, int64_t pad) {
@@ -26,7 +33,7 @@ Var conv2d(const Var& x, const Var& w, const Var& b, int64_t stride, int64_t pad
   k::conv2d_check(s);
   Tensor y = Tensor::empty({s.N, s.Co, s.Ho(), s.Wo()});
   k::conv2d_forward(y.data(), x.value().data(), w.value().data(), data_or_null(b), s);
-  return make_result("conv2d", std::move(y), needs_grad({&x, &w, &b}), [x, w, b, s](Node* out) {
+  return make_result(conv2d_op_name(s), std::move(y), needs_grad({&x, &w, &b}), [x, w, b, s](Node* out) {
     if (x.requires_grad()) k::conv2d_backward_input(x.grad_buffer().data(), out->grad.data(), w.value().data(), s);
     float* db = b.requires_grad() ? b.grad_buffer().data() : nullptr;
     if (w.requires_grad())

@@ -1,0 +1,196 @@
+// The 2D network's frame cost: xMUDA's UNetResNet34 at 302 x 480 (the paper preset) and a
+// narrow embedded variant, forward (teacher: no grad, batch statistics, no dropout) and
+// training step (student: forward with grad, gather at 20k random pixels, Linear(w0 -> 10)
+// head, mean, backward, Adam), at 1 and 2 threads.
+//
+// Counters: fwd_GFLOP (conv + transposed-conv FLOPs of one forward, 2 per multiply-add),
+// GFLOP/s of the forward FLOPs per iteration (a step does about 3x that work), peak_rss_MB
+// (VmHWM of the process, reset before the benchmark by /proc/self/clear_refs), pool_peak_MB
+// (StoragePool high water over the benchmark), pool_os_allocs (StoragePool blocks taken from
+// the system per timed iteration: 0 in a warm loop).
+//
+// Peak RSS is a process-wide figure and the pool keeps its blocks, so run one benchmark per
+// process for memory numbers (bench/comac/run_nets_2d.sh does).
+//
+// BM_UNet2D_Profile runs the training step under the op profiler and exports per op family the
+// forward and backward milliseconds per step as counters (and prints the table to stderr).
+#include <benchmark/benchmark.h>
+#include <malloc.h>
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "autograd/nn/linear.h"
+#include "autograd/ops/basic.h"
+#include "autograd/ops/gather.h"
+#include "autograd/optim/optimizer.h"
+#include "autograd/profile.h"
+#include "autograd/tape.h"
+#include "comac/models/unet_resnet.h"
+#include "tensor/random.h"
+#include "tensor/storage.h"
+#include "tensor/threads.h"
+
+using namespace comac;
+
+namespace {
+
+struct NetCase {
+  const char* name;
+  models::UNetResNetConfig cfg;
+  int64_t h, w;
+};
+const NetCase kCases[] = {
+    {"UNetResNet34_302x480", {{64, 128, 256, 512}, {3, 4, 6, 3}, 0.4f}, 302, 480},
+    {"Narrow16x1_151x240", {{16, 32, 64, 128}, {1, 1, 1, 1}, 0.4f}, 151, 240},
+};
+constexpr int64_t kPoints = 20000, kClasses = 10;
+
+// Conv and transposed-conv FLOPs of one forward (the architecture in unet_resnet.h).
+double forward_flops(const models::UNetResNetConfig& c, int64_t H, int64_t W) {
+  auto conv = [](int64_t ci, int64_t co, int64_t k, int64_t h, int64_t w) { return 2.0 * ci * co * k * k * h * w; };
+  int64_t h = (H + 15) / 16 * 16, w = (W + 15) / 16 * 16;
+  const auto& wd = c.widths;
+  double f = conv(3, wd[0], 7, h, w);
+  int64_t hs[4], ws[4];
+  h = (h - 1) / 2 + 1, w = (w - 1) / 2 + 1;  // max-pool 3x3/2 pad 1
+  int64_t ci = wd[0];
+  for (int s = 0; s < 4; ++s) {
+    if (s > 0) h = (h - 1) / 2 + 1, w = (w - 1) / 2 + 1;
+    for (int64_t b = 0; b < c.blocks[s]; ++b) {
+      f += conv(ci, wd[s], 3, h, w) + conv(wd[s], wd[s], 3, h, w);
+      if (ci != wd[s] || (s > 0 && b == 0)) f += conv(ci, wd[s], 1, h, w);
+      ci = wd[s];
+    }
+    hs[s] = h, ws[s] = w;
+  }
+  const int64_t skip[4] = {wd[0], wd[0], wd[1], wd[2]}, from[4] = {wd[0], wd[1], wd[2], wd[3]};
+  for (int s = 3; s >= 0; --s) {
+    f += 2.0 * from[s] * skip[s] * 4 * hs[s] * ws[s];  // ConvT 2x2/2 on its input size
+    const int64_t oh = s == 0 ? 2 * hs[0] : hs[s - 1], ow = s == 0 ? 2 * ws[0] : ws[s - 1];
+    f += conv(2 * skip[s], skip[s], 3, oh, ow);
+  }
+  return f;
+}
+
+double vm_hwm_mb() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // kB
+  return -1.0;
+}
+// Gives cached memory back and restarts the peak-RSS and pool high-water marks.
+void reset_memory_marks() {
+  StoragePool::global().trim();
+  malloc_trim(0);
+  std::ofstream("/proc/self/clear_refs") << "5";
+  StoragePool::global().reset_peak();
+}
+
+struct Bench {
+  Rng rng{7};
+  models::UNetResNet net;
+  ag::Linear head;
+  Tensor image;
+  IntTensor pixels;
+  std::unique_ptr<ag::Adam> adam;
+
+  explicit Bench(const NetCase& c) : net(c.cfg, rng), head(c.cfg.feature_dim(), kClasses, rng) {
+    image = Tensor::empty({1, 3, c.h, c.w});
+    for (int64_t i = 0; i < image.numel(); ++i) image[i] = rng.uniform(0.0f, 1.0f);
+    pixels = IntTensor::empty({kPoints, 2});
+    for (int64_t i = 0; i < kPoints; ++i) {
+      pixels[2 * i] = static_cast<int32_t>(rng.below(static_cast<uint64_t>(c.h)));
+      pixels[2 * i + 1] = static_cast<int32_t>(rng.below(static_cast<uint64_t>(c.w)));
+    }
+    net.set_norm_mode(ag::NormMode::BatchStats);
+    std::vector<ag::Parameter*> params = net.parameters();
+    for (ag::Parameter* p : head.parameters()) params.push_back(p);
+    adam = std::make_unique<ag::Adam>(params, ag::AdamOptions{.lr = 1.25e-5f});
+  }
+  void forward() {
+    ag::NoGradGuard ng;
+    net.set_training(false);
+    ag::Var f = net.forward(image);
+    benchmark::DoNotOptimize(f.value().data());
+  }
+  void step() {
+    net.set_training(true);
+    ag::Var f = net.forward(image);
+    ag::Var loss = ag::mean(head.forward(ag::gather_pixels(f, pixels)));
+    ag::tape().backward(loss);
+    adam->step();
+    adam->zero_grad();
+  }
+};
+
+void run(benchmark::State& state, bool train) {
+  const NetCase& c = kCases[state.range(0)];
+  set_num_threads(static_cast<int>(state.range(1)));
+  reset_memory_marks();
+  Bench b(c);
+  for (int i = 0; i < 2; ++i) train ? b.step() : b.forward();  // warm: pool, arenas, Adam moments (two passes: the second settles the pool's free lists)
+  const uint64_t os0 = StoragePool::global().stats().os_allocations;
+  for (auto _ : state) train ? b.step() : b.forward();
+  const PoolStats ps = StoragePool::global().stats();
+  const double fl = forward_flops(c.cfg, c.h, c.w);
+  state.SetLabel(c.name);
+  state.counters["fwd_GFLOP"] = fl * 1e-9;
+  state.counters["GFLOP/s"] = benchmark::Counter(fl * (train ? 3.0 : 1.0), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["peak_rss_MB"] = vm_hwm_mb();
+  state.counters["pool_peak_MB"] = static_cast<double>(ps.peak_bytes) / (1 << 20);
+  state.counters["pool_os_allocs"] =
+      static_cast<double>(ps.os_allocations - os0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));
+  state.counters["threads"] = static_cast<double>(state.range(1));
+}
+
+}  // namespace
+
+// args: case (0 = UNetResNet34 302x480, 1 = narrow 151x240), threads
+static void BM_UNet2D_Forward(benchmark::State& state) { run(state, false); }
+static void BM_UNet2D_TrainStep(benchmark::State& state) { run(state, true); }
+BENCHMARK(BM_UNet2D_Forward)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {1, 2}})
+    ->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_UNet2D_TrainStep)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {1, 2}})
+    ->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(4.0);
+
+// Per op family: forward and backward ms per training step (forward ops under the op profiler
+// are charged the time since the previous op, so module glue is included).
+static void BM_UNet2D_Profile(benchmark::State& state) {
+  const NetCase& c = kCases[state.range(0)];
+  set_num_threads(static_cast<int>(state.range(1)));
+  Bench b(c);
+  b.step();
+  b.step();
+  ag::OpProfile prof;
+  {
+    ag::ProfileScope scope(prof);
+    for (auto _ : state) {
+      prof.mark();
+      b.step();
+    }
+  }
+  const double it = static_cast<double>(state.iterations());
+  std::fprintf(stderr, "\n%s, %d threads, ms per step:\n%-18s %9s %9s %6s\n", c.name, num_threads(), "op", "forward",
+               "backward", "calls");
+  double tf = 0, tb = 0;
+  for (int i = 0; i < prof.size(); ++i) {
+    const ag::OpTimes& o = prof[i];
+    std::fprintf(stderr, "%-18s %9.1f %9.1f %6.0f\n", o.op, 1e3 * o.forward_s / it, 1e3 * o.backward_s / it,
+                 o.forward_calls / it);
+    tf += o.forward_s, tb += o.backward_s;
+    std::string key(o.op);
+    for (char& ch : key)
+      if (ch == ' ' || ch == '/') ch = '_';
+    state.counters["fwd_ms_" + key] = 1e3 * o.forward_s / it;
+    state.counters["bwd_ms_" + key] = 1e3 * o.backward_s / it;
+  }
+  std::fprintf(stderr, "%-18s %9.1f %9.1f\n", "total", 1e3 * tf / it, 1e3 * tb / it);
+  state.SetLabel(c.name);
+}
+BENCHMARK(BM_UNet2D_Profile)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {2}})
+    ->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);
