@@ -6,6 +6,7 @@
 #include "kernels/conv_common.h"
 #include "kernels/gemm.h"
 #include "kernels/im2col.h"
+#include "kernels/winograd.h"
 #include "tensor/arena.h"
 #include "tensor/error.h"
 #include "tensor/threads.h"
@@ -49,6 +50,14 @@ const float* band_columns(float* scratch, int64_t& ld, const float* x, const Con
   ld = bd.pixels(s.Wo());
   return scratch;
 }
+// Winograd F(4x4, 3x3) for 3x3 stride-1 pad-1 convs with at least 1024 output pixels and 16
+// channels each way: bench_winograd has it 2-2.5x faster than im2col on every such layer of
+// UNetResNet34, and about even or slower on the 20x30 and 10x15 maps of the narrow net.
+constexpr int64_t kWinogradMinPixels = 1024, kWinogradMinChannels = 16;
+bool use_winograd(const Conv2dShape& s) {
+  return winograd_applicable(s) && s.N * s.H * s.W >= kWinogradMinPixels && s.Ci >= kWinogradMinChannels &&
+         s.Co >= kWinogradMinChannels;
+}
 }  // namespace
 
 std::string Conv2dShape::str() const {
@@ -86,7 +95,7 @@ Conv2dTiling conv2d_tiling(const Conv2dShape& s, bool input_grad) {
 
 // Forward: per (image, band, block of output channels), y_band[co, P] = b[co] + w[co, Ci*Kh*Kw] * col[Ci*Kh*Kw, P],
 // written straight into y (ldc = Ho*Wo).
-void conv2d_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s) {
+void conv2d_forward_im2col(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s) {
   conv2d_check(s);
   const Conv2dTiling t = conv2d_tiling(s);
   const int64_t HoWo = s.Ho() * s.Wo(), ckk = s.Ci * s.Kh * s.Kw;
@@ -114,7 +123,7 @@ void conv2d_forward(float* y, const float* x, const float* w, const float* b, co
 // scattered into dx by col2im. Bands two apart never share input rows (see conv2d_tiling), so
 // the even bands run in parallel, then the odd ones; channel blocks write disjoint planes.
 // Pointwise convs skip dcol: dx_band += w^T dy_band directly.
-void conv2d_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s) {
+void conv2d_backward_input_im2col(float* dx, const float* dy, const float* w, const Conv2dShape& s) {
   conv2d_check(s);
   const Conv2dTiling t = conv2d_tiling(s, true);
   const int64_t HoWo = s.Ho() * s.Wo(), HW = s.H * s.W, kk = s.Kh * s.Kw, ckk = s.Ci * kk;
@@ -179,6 +188,20 @@ void conv2d_backward_weight(float* dw, float* db, const float* dy, const float* 
   }
   if (G > 1) add_partials_in_order(dw, partial, G, wsize);
   if (db) add_channel_sums(db, dy, s.N, s.Co, HoWo);
+}
+
+// ---- dispatch ------------------------------------------------------------------------------
+
+void conv2d_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s) {
+  conv2d_check(s);
+  if (use_winograd(s)) winograd_conv3x3_forward(y, x, w, b, s, 4);
+  else conv2d_forward_im2col(y, x, w, b, s);
+}
+
+void conv2d_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s) {
+  conv2d_check(s);
+  if (use_winograd(s)) winograd_conv3x3_backward_input(dx, dy, w, s, 4);
+  else conv2d_backward_input_im2col(dx, dy, w, s);
 }
 
 // ---- references: direct loops, double accumulation ---------------------------------------

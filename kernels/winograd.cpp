@@ -1,0 +1,372 @@
+#include "kernels/winograd.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "kernels/conv_common.h"
+#include "kernels/gemm.h"
+#include "tensor/arena.h"
+#include "tensor/error.h"
+#include "tensor/threads.h"
+
+namespace comac::kernels {
+
+namespace {
+
+// The 1-D transforms of F(m, 3) (Lavin & Gray 2016; points 0, +-1, +-2 and infinity for m = 4,
+// 0, +-1 and infinity for m = 2), written out so that the zeros of B, G and A cost nothing.
+// Each works elementwise on arrays of n values (one per tile of a tile row): in[j][k] -> out[i][k].
+template <int M>
+struct Tf;
+
+template <>
+struct Tf<4> {
+  static constexpr int A = 6;  // input tile size
+  // out = B^T in
+  static void input(float* const out[6], const float* const in[6], int64_t n) {
+#pragma omp simd
+    for (int64_t k = 0; k < n; ++k) {
+      const float d0 = in[0][k], d1 = in[1][k], d2 = in[2][k], d3 = in[3][k], d4 = in[4][k], d5 = in[5][k];
+      out[0][k] = 4.0f * d0 - 5.0f * d2 + d4;
+      out[1][k] = (d3 + d4) - 4.0f * (d1 + d2);
+      out[2][k] = (d4 - d3) + 4.0f * (d1 - d2);
+      out[3][k] = (d4 - d2) + 2.0f * (d3 - d1);
+      out[4][k] = (d4 - d2) - 2.0f * (d3 - d1);
+      out[5][k] = 4.0f * d1 - 5.0f * d3 + d5;
+    }
+  }
+  // One patch: o = B^T d and o = A^T m on scalars (for the loops that interleave tiles).
+  static inline void input1(float o[6], const float d[6]) {
+    o[0] = 4.0f * d[0] - 5.0f * d[2] + d[4];
+    o[1] = (d[3] + d[4]) - 4.0f * (d[1] + d[2]);
+    o[2] = (d[4] - d[3]) + 4.0f * (d[1] - d[2]);
+    o[3] = (d[4] - d[2]) + 2.0f * (d[3] - d[1]);
+    o[4] = (d[4] - d[2]) - 2.0f * (d[3] - d[1]);
+    o[5] = 4.0f * d[1] - 5.0f * d[3] + d[5];
+  }
+  static inline void output1(float o[4], const float m[6]) {
+    const float a = m[1] + m[2], b = m[1] - m[2], c = m[3] + m[4], d = m[3] - m[4];
+    o[0] = m[0] + a + c;
+    o[1] = b + 2.0f * d;
+    o[2] = a + 4.0f * c;
+    o[3] = b + 8.0f * d + m[5];
+  }
+  // out = A^T in (6 -> 4)
+  static void output(float* const out[4], const float* const in[6], int64_t n) {
+#pragma omp simd
+    for (int64_t k = 0; k < n; ++k) {
+      const float m0 = in[0][k], m1 = in[1][k], m2 = in[2][k], m3 = in[3][k], m4 = in[4][k], m5 = in[5][k];
+      const float a = m1 + m2, b = m1 - m2, c = m3 + m4, d = m3 - m4;
+      out[0][k] = m0 + a + c;
+      out[1][k] = b + 2.0f * d;
+      out[2][k] = a + 4.0f * c;
+      out[3][k] = b + 8.0f * d + m5;
+    }
+  }
+  // out = G in (3 -> 6)
+  static void filter(float* const out[6], const float* const in[3], int64_t n) {
+#pragma omp simd
+    for (int64_t k = 0; k < n; ++k) {
+      const float g0 = in[0][k], g1 = in[1][k], g2 = in[2][k];
+      out[0][k] = 0.25f * g0;
+      out[1][k] = -(g0 + g1 + g2) * (1.0f / 6.0f);
+      out[2][k] = -(g0 - g1 + g2) * (1.0f / 6.0f);
+      out[3][k] = g0 * (1.0f / 24.0f) + g1 * (1.0f / 12.0f) + g2 * (1.0f / 6.0f);
+      out[4][k] = g0 * (1.0f / 24.0f) - g1 * (1.0f / 12.0f) + g2 * (1.0f / 6.0f);
+      out[5][k] = g2;
+    }
+  }
+};
+
+template <>
+struct Tf<2> {
+  static constexpr int A = 4;
+  static void input(float* const out[4], const float* const in[4], int64_t n) {
+#pragma omp simd
+    for (int64_t k = 0; k < n; ++k) {
+      const float d0 = in[0][k], d1 = in[1][k], d2 = in[2][k], d3 = in[3][k];
+      out[0][k] = d0 - d2;
+      out[1][k] = d1 + d2;
+      out[2][k] = d2 - d1;
+      out[3][k] = d1 - d3;
+    }
+  }
+  static inline void input1(float o[4], const float d[4]) {
+    o[0] = d[0] - d[2];
+    o[1] = d[1] + d[2];
+    o[2] = d[2] - d[1];
+    o[3] = d[1] - d[3];
+  }
+  static inline void output1(float o[2], const float m[4]) {
+    o[0] = m[0] + m[1] + m[2];
+    o[1] = m[1] - m[2] - m[3];
+  }
+  static void output(float* const out[2], const float* const in[4], int64_t n) {
+#pragma omp simd
+    for (int64_t k = 0; k < n; ++k) {
+      out[0][k] = in[0][k] + in[1][k] + in[2][k];
+      out[1][k] = in[1][k] - in[2][k] - in[3][k];
+    }
+  }
+  static void filter(float* const out[4], const float* const in[3], int64_t n) {
+#pragma omp simd
+    for (int64_t k = 0; k < n; ++k) {
+      const float g0 = in[0][k], g1 = in[1][k], g2 = in[2][k];
+      out[0][k] = g0;
+      out[1][k] = 0.5f * (g0 + g1 + g2);
+      out[2][k] = 0.5f * (g0 - g1 + g2);
+      out[3][k] = g2;
+    }
+  }
+};
+
+// Tiles per work item: V[36][Ci][T] and M[36][co_block][T] together within kItemBudget (they
+// stay in L2/L3 between the transforms and the GEMMs), T in [kMinTileBlock, kMaxTileBlock]
+// so that the GEMMs (T rows in Eigen's terms, 48 per register panel) stay efficient. Output
+// channels per item at most kMaxCoBlock, halved until there are kMinItems items (the deep,
+// small layers). Values from bench_winograd at the UNetResNet34 shapes.
+constexpr int64_t kItemBudget = 3 << 20;
+constexpr int64_t kMinTileBlock = 96, kMaxTileBlock = 480;
+constexpr int64_t kMaxCoBlock = 128;
+constexpr int64_t kMinItems = 4;
+
+// The conv the kernel runs: `cin` input channels -> `cout` output channels over [N, *, H, W].
+struct Geometry {
+  int64_t N, cin, cout, H, W;
+};
+
+// Calls fn(n, th, tw0, tw1, k0) for each tile-row segment of the tiles [t0, t1) (flattened
+// over n, th, tw), k0 the segment's first tile relative to t0.
+template <class Fn>
+void for_each_row_segment(const WinogradTiling& t, int64_t t0, int64_t t1, Fn&& fn) {
+  for (int64_t tt = t0; tt < t1;) {
+    const int64_t tw0 = tt % t.tiles_w, row = tt / t.tiles_w;
+    const int64_t tw1 = std::min(t.tiles_w, tw0 + (t1 - tt));
+    fn(row / t.tiles_h, row % t.tiles_h, tw0, tw1, tt - t0);
+    tt += tw1 - tw0;
+  }
+}
+
+// U[k][p] = (G g_p G^T)[k] over the filters p = 0 .. count-1 stored one after the other, 9
+// floats each (w itself), with g_p rotated by 180 degrees when `rotated`. Forward: p = co * Ci
+// + ci, so U[k] is [Co, Ci]; input gradient: p = co * Ci + ci still, but the run's output
+// channel is ci, so U[k] is the transposed operand [run cin, run cout]. Chunks of filters are
+// deinterleaved into 9 planes and transformed with contiguous loops.
+template <int M>
+void filter_transform(float* U, const float* w, int64_t count, bool rotated) {
+  constexpr int A = Tf<M>::A;
+  constexpr int64_t kChunk = 512;
+  const int64_t chunks = ceil_div(count, kChunk);
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t c = 0; c < chunks; ++c) {
+    const int64_t p0 = c * kChunk, n = std::min(kChunk, count - p0);
+    float g[9][kChunk], t[A][3][kChunk];  // g[kh*3+kw][p], t[a][kw][p] = (G g)[a][kw]
+    for (int j = 0; j < 9; ++j) {
+      const float* src = w + p0 * 9 + (rotated ? 8 - j : j);
+#pragma omp simd
+      for (int64_t k = 0; k < n; ++k) g[j][k] = src[k * 9];
+    }
+    for (int kw = 0; kw < 3; ++kw) {
+      const float* in[3] = {g[kw], g[3 + kw], g[6 + kw]};
+      float* out[A];
+      for (int a = 0; a < A; ++a) out[a] = t[a][kw];
+      Tf<M>::filter(out, in, n);
+    }
+    for (int a = 0; a < A; ++a) {
+      const float* in[3] = {t[a][0], t[a][1], t[a][2]};
+      float* out[A];
+      for (int b = 0; b < A; ++b) out[b] = U + (a * A + b) * count + p0;
+      Tf<M>::filter(out, in, n);
+    }
+  }
+}
+
+// V[k][ci][k0 + j] for the tiles of one row segment of image n, channel ci (the 36 planes
+// plane_stride apart). Each patch row is deinterleaved into A runs (column j of every tile)
+// straight from x, zeros outside the image, then transformed along the columns into R and
+// along the rows into V. Scratch: (A*A + A) * nt floats.
+template <int M>
+void input_transform_segment(float* V, int64_t plane_stride, const float* x_c, const Geometry& g, int64_t th,
+                             int64_t tw0, int64_t tw1, float* scratch) {
+  constexpr int A = Tf<M>::A;
+  const int64_t nt = tw1 - tw0;
+  float* R = scratch;  // R[i][b][k]: patch row i transformed along its columns
+  // Tiles [klo, khi) of the segment lie inside the image's columns: no checks there.
+  const int64_t klo = tw0 == 0 ? 1 : 0;
+  const int64_t khi = std::clamp<int64_t>((g.W - 1 - M) / M - tw0 + 1, klo, nt);
+  for (int i = 0; i < A; ++i) {
+    const int64_t r = th * M - 1 + i;
+    float* Ri = R + i * A * nt;
+    if (r < 0 || r >= g.H) {
+      std::fill(Ri, Ri + A * nt, 0.0f);
+      continue;
+    }
+    const float* xr = x_c + r * g.W + tw0 * M - 1;  // column j of tile k: xr[k * M + j]
+    auto tile = [&](int64_t k, const float* d) {
+      float o[A];
+      Tf<M>::input1(o, d);
+      for (int j = 0; j < A; ++j) Ri[j * nt + k] = o[j];
+    };
+#pragma omp simd
+    for (int64_t k = klo; k < khi; ++k) {
+      float d[A];
+      for (int j = 0; j < A; ++j) d[j] = xr[k * M + j];
+      tile(k, d);
+    }
+    for (int64_t k = 0; k < nt; ++k) {  // the edge tiles, checked
+      if (k == klo) k = khi;
+      if (k >= nt) break;
+      float d[A];
+      for (int j = 0; j < A; ++j) {
+        const int64_t c = (tw0 + k) * M - 1 + j;
+        d[j] = c >= 0 && c < g.W ? xr[k * M + j] : 0.0f;
+      }
+      tile(k, d);
+    }
+  }
+  for (int b = 0; b < A; ++b) {  // along the rows of the patch, into V
+    const float* in[A];
+    float* out[A];
+    for (int a = 0; a < A; ++a) {
+      in[a] = R + (a * A + b) * nt;
+      out[a] = V + (a * A + b) * plane_stride;
+    }
+    Tf<M>::input(out, in, nt);
+  }
+}
+
+// y rows of one row segment of output channel co from Mb[k][co][k0 + j] (planes plane_stride
+// apart): y = A^T Mb A (+ bias), or y += that when accumulate. Scratch: (M*A + M) * nt floats.
+template <int M>
+void output_transform_segment(float* y_c, const float* Mb, int64_t plane_stride, const Geometry& g, int64_t th,
+                              int64_t tw0, int64_t tw1, float bias, bool accumulate, float* scratch) {
+  constexpr int A = Tf<M>::A;
+  const int64_t nt = tw1 - tw0;
+  float* S = scratch;  // S[i][b][k], i < M: transformed along the patch rows
+  for (int b = 0; b < A; ++b) {
+    const float* in[A];
+    float* out[M];
+    for (int a = 0; a < A; ++a) in[a] = Mb + (a * A + b) * plane_stride;
+    for (int i = 0; i < M; ++i) out[i] = S + (i * A + b) * nt;
+    Tf<M>::output(out, in, nt);
+  }
+  // Tiles [0, kfull) write M whole columns; a last tile past the image's edge is clipped.
+  const int64_t kfull = std::min(nt, g.W / M - tw0);
+  for (int i = 0; i < M; ++i) {
+    const int64_t r = th * M + i;
+    if (r >= g.H) break;
+    const float* Si = S + i * A * nt;  // Si[b * nt + k]
+    float* yr = y_c + r * g.W + tw0 * M;  // column j of tile k: yr[k * M + j]
+    if (accumulate) {
+#pragma omp simd
+      for (int64_t k = 0; k < kfull; ++k) {
+        float m[A], o[M];
+        for (int b = 0; b < A; ++b) m[b] = Si[b * nt + k];
+        Tf<M>::output1(o, m);
+        for (int j = 0; j < M; ++j) yr[k * M + j] += o[j];
+      }
+    } else {
+#pragma omp simd
+      for (int64_t k = 0; k < kfull; ++k) {
+        float m[A], o[M];
+        for (int b = 0; b < A; ++b) m[b] = Si[b * nt + k];
+        Tf<M>::output1(o, m);
+        for (int j = 0; j < M; ++j) yr[k * M + j] = o[j] + bias;
+      }
+    }
+    for (int64_t k = std::max<int64_t>(kfull, 0); k < nt; ++k) {  // a tile past the right edge
+      float m[A], o[M];
+      for (int b = 0; b < A; ++b) m[b] = Si[b * nt + k];
+      Tf<M>::output1(o, m);
+      for (int j = 0; j < M && (tw0 + k) * M + j < g.W; ++j) yr[k * M + j] = accumulate ? yr[k * M + j] + o[j] : o[j] + bias;
+    }
+  }
+}
+
+template <int M>
+void winograd_run(float* y, const float* x, const float* w, const float* b, const Geometry& g, bool rotated,
+                  bool accumulate) {
+  constexpr int A = Tf<M>::A, AA = A * A;
+  const Conv2dShape s{.N = g.N, .Ci = g.cin, .H = g.H, .W = g.W, .Co = g.cout, .Kh = 3, .Kw = 3,
+                      .pad_h = 1, .pad_w = 1};
+  const WinogradTiling t = winograd_tiling(s, M);
+  const int64_t tiles = g.N * t.tiles_h * t.tiles_w, HW = g.H * g.W;
+  const int64_t tile_blocks = ceil_div(tiles, t.tile_block), co_blocks = ceil_div(g.cout, t.co_block);
+  Arena& arena = thread_arena();
+  Arena::Scope outer(arena);
+  float* U = arena.alloc<float>(static_cast<size_t>(AA * g.cout * g.cin));
+  filter_transform<M>(U, w, g.cout * g.cin, rotated);
+  const int64_t scratch_floats = (AA + A) * t.tiles_w + 64;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
+  for (int64_t it = 0; it < tile_blocks * co_blocks; ++it) {
+    const int64_t tb = it / co_blocks, cb = it % co_blocks;
+    const int64_t t0 = tb * t.tile_block, t1 = std::min(tiles, t0 + t.tile_block), nt = t1 - t0;
+    const int64_t co0 = cb * t.co_block, nco = std::min(t.co_block, g.cout - co0);
+    Arena& ta = thread_arena();
+    Arena::Scope scope(ta);
+    float* V = ta.alloc<float>(static_cast<size_t>(AA * g.cin * nt));   // V[k][ci][tile]
+    float* Mb = ta.alloc<float>(static_cast<size_t>(AA * nco * nt));    // M[k][co][tile]
+    float* scratch = ta.alloc<float>(static_cast<size_t>(scratch_floats));
+    for (int64_t ci = 0; ci < g.cin; ++ci)
+      for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
+        input_transform_segment<M>(V + ci * nt + k0, g.cin * nt, x + (n * g.cin + ci) * HW, g, th, tw0, tw1,
+                                   scratch);
+      });
+    for (int k = 0; k < AA; ++k)
+      if (rotated)  // U[k] is [cin, cout]
+        gemm(Mb + k * nco * nt, U + k * g.cout * g.cin + co0, V + k * g.cin * nt,
+             {.M = nco, .N = nt, .K = g.cin, .trans_a = true, .lda = g.cout, .ldb = nt, .ldc = nt});
+      else
+        gemm(Mb + k * nco * nt, U + (k * g.cout + co0) * g.cin, V + k * g.cin * nt,
+             {.M = nco, .N = nt, .K = g.cin, .ldb = nt, .ldc = nt});
+    for (int64_t co = 0; co < nco; ++co)
+      for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
+        output_transform_segment<M>(y + (n * g.cout + co0 + co) * HW, Mb + co * nt + k0, nco * nt, g, th, tw0, tw1,
+                                    b ? b[co0 + co] : 0.0f, accumulate, scratch);
+      });
+  }
+}
+
+void check_winograd(const Conv2dShape& s, int tile_m, const char* where) {
+  conv2d_check(s);
+  COMAC_CHECK(winograd_applicable(s), where, ": needs a 3x3 kernel, stride 1, padding 1: ", s.str());
+  COMAC_CHECK(tile_m == 2 || tile_m == 4, where, ": tile size ", tile_m, " (2 or 4)");
+}
+
+}  // namespace
+
+bool winograd_applicable(const Conv2dShape& s) {
+  return s.Kh == 3 && s.Kw == 3 && s.stride_h == 1 && s.stride_w == 1 && s.pad_h == 1 && s.pad_w == 1;
+}
+
+WinogradTiling winograd_tiling(const Conv2dShape& s, int tile_m) {
+  WinogradTiling t;
+  const int64_t AA = (tile_m + 2) * (tile_m + 2);
+  t.tiles_h = ceil_div(s.H, tile_m);
+  t.tiles_w = ceil_div(s.W, tile_m);
+  const int64_t tiles = s.N * t.tiles_h * t.tiles_w;
+  t.co_block = balanced_block(s.Co, kMaxCoBlock);
+  int64_t tb = kItemBudget / (4 * AA * (s.Ci + t.co_block));
+  tb = std::clamp<int64_t>(tb / 16 * 16, kMinTileBlock, kMaxTileBlock);
+  t.tile_block = balanced_block(tiles, tb);
+  while (ceil_div(tiles, t.tile_block) * ceil_div(s.Co, t.co_block) < kMinItems && t.co_block > 16)
+    t.co_block = ceil_div(t.co_block, 2);
+  return t;
+}
+
+void winograd_conv3x3_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s,
+                              int tile_m) {
+  check_winograd(s, tile_m, "winograd_conv3x3_forward");
+  const Geometry g{s.N, s.Ci, s.Co, s.H, s.W};
+  if (tile_m == 4) winograd_run<4>(y, x, w, b, g, false, false);
+  else winograd_run<2>(y, x, w, b, g, false, false);
+}
+
+void winograd_conv3x3_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s, int tile_m) {
+  check_winograd(s, tile_m, "winograd_conv3x3_backward_input");
+  const Geometry g{s.N, s.Co, s.Ci, s.H, s.W};  // dy (Co channels) -> dx (Ci channels)
+  if (tile_m == 4) winograd_run<4>(dx, dy, w, nullptr, g, true, true);
+  else winograd_run<2>(dx, dy, w, nullptr, g, true, true);
+}
+
+}  // namespace comac::kernels

@@ -1,0 +1,42 @@
+// Winograd convolution for 3x3, stride 1, padding 1 (the convs that carry most of the 2D
+// network's FLOPs), F(m x m, 3 x 3) with m = 4 (6x6 input tiles, 36 products for 16 outputs:
+// 4x fewer multiplies than direct) or m = 2 (4x4 tiles, 2.25x fewer, smaller rounding error).
+//
+//   y[n, co] = sum_ci  A^T [ (G w[co, ci] G^T) .* (B^T d B) ] A   per m x m output tile,
+//
+// d the (m+2) x (m+2) input patch of the tile (zero outside the image). Per work item (a block
+// of tiles x a block of output channels): the input transform writes V[36][Ci][T], 36 GEMMs
+// M[k] = U[k][Co, Ci] * V[k][Ci, T] (kernels/gemm.h, serial), the output transform reads
+// M[36][Co][T]. The filter transform U[36][Co][Ci] is computed once per call. The transforms
+// are plain loops over the tiles of a tile row (contiguous, so the compiler vectorises them).
+// Work items depend on the shape only and each output element is computed by exactly one of
+// them in a fixed order: the bits do not depend on the thread count.
+//
+// The input gradient of a stride-1 3x3 conv is the same conv of dy with the kernel rotated by
+// 180 degrees and its channel axes swapped; winograd_conv3x3_backward_input runs it so.
+#pragma once
+#include <cstdint>
+
+#include "kernels/conv2d.h"
+
+namespace comac::kernels {
+
+// 3x3 kernel, stride 1, padding 1 (any N, channels and image size).
+bool winograd_applicable(const Conv2dShape& s);
+
+// y = conv(x, w) + b (b may be null); shapes as conv2d_forward. tile_m is 2 or 4.
+void winograd_conv3x3_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s,
+                              int tile_m = 4);
+// dx += conv^T(dy, w); shapes as conv2d_backward_input.
+void winograd_conv3x3_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s,
+                                     int tile_m = 4);
+
+// The blocking (exposed so that tests sweep sizes around its edges).
+struct WinogradTiling {
+  int64_t tiles_h = 1, tiles_w = 1;  // tiles per image
+  int64_t tile_block = 1;            // tiles per work item
+  int64_t co_block = 1;              // output channels per work item
+};
+WinogradTiling winograd_tiling(const Conv2dShape& s, int tile_m);
+
+}  // namespace comac::kernels
