@@ -1,5 +1,7 @@
 #include "autograd/nn/batch_norm.h"
 
+#include "autograd/ops/bn_relu.h"
+
 namespace comac::ag {
 
 BatchNorm::BatchNorm(int64_t channels, float eps_, float momentum_) : eps(eps_), momentum(momentum_) {
@@ -16,6 +18,11 @@ BatchNorm::BatchNorm(int64_t channels, float eps_, float momentum_) : eps(eps_),
 Var BatchNorm::forward(const Var& x) {
   return batch_norm(x, gamma.var(), beta.var(), running_mean, running_var,
                     {.mode = norm_mode(), .momentum = momentum, .eps = eps});
+}
+
+Var BatchNorm::forward_relu(const Var& x, const Var& residual) {
+  return batch_norm_relu(x, gamma.var(), beta.var(), running_mean, running_var,
+                         {.mode = norm_mode(), .momentum = momentum, .eps = eps}, residual);
 }
 
 }  // namespace comac::ag

@@ -10,6 +10,8 @@ class BatchNorm : public Module {
  public:
   explicit BatchNorm(int64_t channels, float eps = 1e-5f, float momentum = 0.1f);
   Var forward(const Var& x);
+  // relu(forward(x) + residual) as one fused op (autograd/ops/bn_relu.h); residual optional.
+  Var forward_relu(const Var& x, const Var& residual = Var());
   Parameter gamma, beta;
   Tensor running_mean, running_var;
   float eps, momentum;

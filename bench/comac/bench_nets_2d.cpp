@@ -192,5 +192,5 @@ static void BM_UNet2D_Profile(benchmark::State& state) {
   std::fprintf(stderr, "%-18s %9.1f %9.1f\n", "total", 1e3 * tf / it, 1e3 * tb / it);
   state.SetLabel(c.name);
 }
-BENCHMARK(BM_UNet2D_Profile)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {2}})
+BENCHMARK(BM_UNet2D_Profile)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {1, 2}})
     ->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);

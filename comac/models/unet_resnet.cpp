@@ -38,10 +38,10 @@ BasicBlock::BasicBlock(int64_t ci, int64_t co, int64_t stride, Rng& rng)
 }
 
 ag::Var BasicBlock::forward(const ag::Var& x) {
-  ag::Var y = ag::relu(bn1_.forward(conv1_.forward(x)));
-  y = bn2_.forward(conv2_.forward(y));
+  // Fused BN + ReLU and BN + add + ReLU: no tensor for the BN outputs or the sum.
+  ag::Var y = bn1_.forward_relu(conv1_.forward(x));
   ag::Var id = down_conv_ ? down_bn_->forward(down_conv_->forward(x)) : x;
-  return ag::relu(ag::add(y, id));
+  return bn2_.forward_relu(conv2_.forward(y), id);
 }
 
 UNetResNet::UNetResNet(const UNetResNetConfig& cfg, Rng& rng)
@@ -89,7 +89,7 @@ ag::Var UNetResNet::forward(const Tensor& image) {
   COMAC_CHECK(image.size(2) >= 1 && image.size(3) >= 1, "UNetResNet: empty image ", image.shape().str());
   ag::Var x(pad_to_multiple(image, 16), false);
   ag::Var e[4];
-  e[0] = ag::relu(bn1_.forward(conv1_.forward(x)));
+  e[0] = bn1_.forward_relu(conv1_.forward(x));
   x = ag::max_pool2d(e[0]);
   for (int s = 0; s < 4; ++s) {
     for (auto& b : layers_[s]) x = b->forward(x);
@@ -98,9 +98,9 @@ ag::Var UNetResNet::forward(const Tensor& image) {
   }
   for (int s = 3; s >= 0; --s) {
     DecoderStage& d = dec_[s];
-    ag::Var up = ag::relu(d.up_bn->forward(d.up->forward(x)));
+    ag::Var up = d.up_bn->forward_relu(d.up->forward(x));
     x = d.conv->forward(ag::concat(e[s], up));
-    if (d.conv_bn) x = ag::relu(d.conv_bn->forward(x));
+    if (d.conv_bn) x = d.conv_bn->forward_relu(x);
   }
   return x;
 }

@@ -1,0 +1,283 @@
+#include "kernels/bn_relu.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "tensor/arena.h"
+#include "tensor/threads.h"
+
+namespace comac::kernels {
+
+namespace {
+
+constexpr int64_t kBnBlock = 512;
+constexpr int kLanes = 16;
+
+// s1, s2 += sums over i in [0, n) of (u_i, v_i): blocks of kBnBlock values summed in kLanes
+// float lanes (lane l takes i = l mod kLanes), each block's lanes added in order into the
+// doubles. LANE(i, u, v) is a statement computing u, v for element i (spelled out per use so
+// that the lane loop vectorises).
+#define COMAC_BN_PLANE_SUMS(s1, s2, n, LANE)                  \
+  for (int64_t b0 = 0; b0 < (n); b0 += kBnBlock) {            \
+    const int64_t b1 = std::min<int64_t>((n), b0 + kBnBlock); \
+    float a1[kLanes] = {}, a2[kLanes] = {};                   \
+    int64_t i0 = b0;                                          \
+    for (; i0 + kLanes <= b1; i0 += kLanes) {                 \
+      _Pragma("omp simd") for (int l = 0; l < kLanes; ++l) {  \
+        const int64_t i = i0 + l;                             \
+        float u, v;                                           \
+        LANE(i, u, v);                                        \
+        a1[l] += u;                                           \
+        a2[l] += v;                                           \
+      }                                                       \
+    }                                                         \
+    for (int l = 0; i0 < b1; ++i0, ++l) {                     \
+      const int64_t i = i0;                                   \
+      float u, v;                                             \
+      LANE(i, u, v);                                          \
+      a1[l] += u;                                             \
+      a2[l] += v;                                             \
+    }                                                         \
+    double t1 = 0.0, t2 = 0.0;                                \
+    for (int l = 0; l < kLanes; ++l) t1 += a1[l], t2 += a2[l]; \
+    (s1) += t1;                                               \
+    (s2) += t2;                                               \
+  }
+
+// Shifted sums of one plane: sum (x - K), sum (x - K)^2.
+void stat_sums(double& s1, double& s2, const float* x, int64_t n, float K) {
+#define COMAC_LANE(i, u, v) \
+  u = x[i] - K;             \
+  v = u * u
+  COMAC_BN_PLANE_SUMS(s1, s2, n, COMAC_LANE)
+#undef COMAC_LANE
+}
+void finish_stats(float& mean, float& var, double s1, double s2, int64_t M, float K) {
+  const double m = s1 / M;
+  mean = static_cast<float>(K + m);
+  var = static_cast<float>(std::max(0.0, s2 / M - m * m));
+}
+
+void apply_plane(float* y, const float* x, const float* r, int64_t n, float s, float t) {
+  if (r) {
+#pragma omp simd
+    for (int64_t i = 0; i < n; ++i) y[i] = std::max(x[i] * s + t + r[i], 0.0f);
+  } else {
+#pragma omp simd
+    for (int64_t i = 0; i < n; ++i) y[i] = std::max(x[i] * s + t, 0.0f);
+  }
+}
+float scale_of(const float* invstd, const float* gamma, int64_t c) { return invstd[c] * (gamma ? gamma[c] : 1.0f); }
+float shift_of(const float* mean, const float* beta, float s, int64_t c) {
+  return (beta ? beta[c] : 0.0f) - mean[c] * s;
+}
+
+// Sums of g = dy [y > 0] and g * xhat over one plane.
+void grad_sums(double& s1, double& s2, const float* dy, const float* y, const float* x, int64_t n, float mean,
+               float invstd) {
+#define COMAC_LANE(i, u, v)            \
+  u = y[i] > 0.0f ? dy[i] : 0.0f;      \
+  v = u * ((x[i] - mean) * invstd)
+  COMAC_BN_PLANE_SUMS(s1, s2, n, COMAC_LANE)
+#undef COMAC_LANE
+}
+// dx += k (g - a - xhat b), dr += g over one plane.
+void grad_apply(float* dx, float* dr, const float* dy, const float* y, const float* x, int64_t n, float mean,
+                float invstd, float k, float a, float b) {
+  if (dx) {
+#pragma omp simd
+    for (int64_t i = 0; i < n; ++i) {
+      const float g = y[i] > 0.0f ? dy[i] : 0.0f;
+      dx[i] += k * (g - a - (x[i] - mean) * invstd * b);
+    }
+  }
+  if (dr) {
+#pragma omp simd
+    for (int64_t i = 0; i < n; ++i) dr[i] += y[i] > 0.0f ? dy[i] : 0.0f;
+  }
+}
+
+}  // namespace
+
+void bn_relu_stats(float* mean, float* var, const float* x, const BnDims& d) {
+  const int64_t C = d.channels, M = d.count(), planes = d.outer * C;
+  if (d.inner == 1 || M == 0) {  // rows: the plain kernel (no plane to block over)
+    batch_norm_stats(mean, var, x, d);
+    return;
+  }
+  Arena& arena = thread_arena();
+  Arena::Scope scope(arena);
+  double* part = arena.alloc<double>(static_cast<size_t>(2 * planes));
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t pl = 0; pl < planes; ++pl) {
+    double s1 = 0.0, s2 = 0.0;
+    stat_sums(s1, s2, x + pl * d.inner, d.inner, x[(pl % C) * d.inner]);
+    part[2 * pl] = s1, part[2 * pl + 1] = s2;
+  }
+  for (int64_t c = 0; c < C; ++c) {
+    double s1 = 0.0, s2 = 0.0;
+    for (int64_t n = 0; n < d.outer; ++n) s1 += part[2 * (n * C + c)], s2 += part[2 * (n * C + c) + 1];
+    finish_stats(mean[c], var[c], s1, s2, M, x[c * d.inner]);
+  }
+}
+
+void bn_relu_apply(float* y, const float* x, const float* r, const float* mean, const float* invstd,
+                   const float* gamma, const float* beta, const BnDims& d) {
+  const int64_t C = d.channels;
+  if (d.inner == 1) {
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+    for (int64_t row = 0; row < d.outer; ++row)
+      for (int64_t c = 0; c < C; ++c) {
+        const int64_t i = row * C + c;
+        const float s = scale_of(invstd, gamma, c);
+        y[i] = std::max(x[i] * s + shift_of(mean, beta, s, c) + (r ? r[i] : 0.0f), 0.0f);
+      }
+    return;
+  }
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t pl = 0; pl < d.outer * C; ++pl) {
+    const int64_t c = pl % C, o = pl * d.inner;
+    const float s = scale_of(invstd, gamma, c);
+    apply_plane(y + o, x + o, r ? r + o : nullptr, d.inner, s, shift_of(mean, beta, s, c));
+  }
+}
+
+void bn_relu_forward_batch(float* y, float* mean, float* var, float* invstd, const float* x, const float* r,
+                           const float* gamma, const float* beta, float eps, const BnDims& d) {
+  const int64_t C = d.channels, M = d.count();
+  auto inv = [eps](float v) { return 1.0f / std::sqrt(v + eps); };
+  if (d.outer == 1 && d.inner > 1) {  // one plane per channel: statistics then apply, in cache
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+    for (int64_t c = 0; c < C; ++c) {
+      const float* xc = x + c * d.inner;
+      double s1 = 0.0, s2 = 0.0;
+      stat_sums(s1, s2, xc, d.inner, xc[0]);
+      finish_stats(mean[c], var[c], s1, s2, M, xc[0]);
+      invstd[c] = inv(var[c]);
+      const float s = scale_of(invstd, gamma, c);
+      apply_plane(y + c * d.inner, xc, r ? r + c * d.inner : nullptr, d.inner, s, shift_of(mean, beta, s, c));
+    }
+    return;
+  }
+  bn_relu_stats(mean, var, x, d);
+  for (int64_t c = 0; c < C; ++c) invstd[c] = inv(var[c]);
+  bn_relu_apply(y, x, r, mean, invstd, gamma, beta, d);
+}
+
+void bn_relu_backward(float* dx, float* dr, float* dgamma, float* dbeta, const float* dy, const float* y,
+                      const float* x, const float* mean, const float* invstd, const float* gamma, const BnDims& d,
+                      bool batch_stats) {
+  const int64_t C = d.channels, M = d.count();
+  if (M == 0) return;
+  auto coeffs = [&](int64_t c, double s1, double s2, float& k, float& a, float& b) {
+    if (dgamma) dgamma[c] += static_cast<float>(s2);
+    if (dbeta) dbeta[c] += static_cast<float>(s1);
+    k = (gamma ? gamma[c] : 1.0f) * invstd[c];
+    a = batch_stats ? static_cast<float>(s1 / M) : 0.0f;
+    b = batch_stats ? static_cast<float>(s2 / M) : 0.0f;
+  };
+  if (d.inner == 1) {  // rows [N, C]: per-channel sums in double, then the update
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    double* s = arena.alloc<double>(static_cast<size_t>(2 * C));
+    float* kab = arena.alloc<float>(static_cast<size_t>(3 * C));
+    std::fill(s, s + 2 * C, 0.0);
+    for (int64_t row = 0; row < d.outer; ++row)
+      for (int64_t c = 0; c < C; ++c) {
+        const int64_t i = row * C + c;
+        const double g = y[i] > 0.0f ? dy[i] : 0.0f;
+        s[c] += g;
+        s[C + c] += g * ((static_cast<double>(x[i]) - mean[c]) * invstd[c]);
+      }
+    for (int64_t c = 0; c < C; ++c) coeffs(c, s[c], s[C + c], kab[c], kab[C + c], kab[2 * C + c]);
+    for (int64_t row = 0; row < d.outer; ++row)
+      for (int64_t c = 0; c < C; ++c) {
+        const int64_t i = row * C + c;
+        grad_apply(dx ? dx + i : nullptr, dr ? dr + i : nullptr, dy + i, y + i, x + i, 1, mean[c], invstd[c], kab[c],
+                   kab[C + c], kab[2 * C + c]);
+      }
+    return;
+  }
+  const bool need_dx = dx || dr;
+  if (d.outer == 1) {  // one plane per channel: sums then update, in cache
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+    for (int64_t c = 0; c < C; ++c) {
+      const int64_t o = c * d.inner;
+      double s1 = 0.0, s2 = 0.0;
+      grad_sums(s1, s2, dy + o, y + o, x + o, d.inner, mean[c], invstd[c]);
+      float k, a, b;
+      coeffs(c, s1, s2, k, a, b);
+      if (need_dx)
+        grad_apply(dx ? dx + o : nullptr, dr ? dr + o : nullptr, dy + o, y + o, x + o, d.inner, mean[c], invstd[c], k,
+                   a, b);
+    }
+    return;
+  }
+  const int64_t planes = d.outer * C;
+  Arena& arena = thread_arena();
+  Arena::Scope scope(arena);
+  double* part = arena.alloc<double>(static_cast<size_t>(2 * planes));
+  float* kab = arena.alloc<float>(static_cast<size_t>(3 * C));
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t pl = 0; pl < planes; ++pl) {
+    const int64_t c = pl % C, o = pl * d.inner;
+    double s1 = 0.0, s2 = 0.0;
+    grad_sums(s1, s2, dy + o, y + o, x + o, d.inner, mean[c], invstd[c]);
+    part[2 * pl] = s1, part[2 * pl + 1] = s2;
+  }
+  for (int64_t c = 0; c < C; ++c) {
+    double s1 = 0.0, s2 = 0.0;
+    for (int64_t n = 0; n < d.outer; ++n) s1 += part[2 * (n * C + c)], s2 += part[2 * (n * C + c) + 1];
+    coeffs(c, s1, s2, kab[c], kab[C + c], kab[2 * C + c]);
+  }
+  if (!need_dx) return;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t pl = 0; pl < planes; ++pl) {
+    const int64_t c = pl % C, o = pl * d.inner;
+    grad_apply(dx ? dx + o : nullptr, dr ? dr + o : nullptr, dy + o, y + o, x + o, d.inner, mean[c], invstd[c], kab[c],
+               kab[C + c], kab[2 * C + c]);
+  }
+}
+
+// ---- references: double precision, the unfused formulas ----------------------------------
+
+void bn_relu_forward_reference(float* y, const float* x, const float* r, const float* mean, const float* invstd,
+                               const float* gamma, const float* beta, const BnDims& d) {
+  for (int64_t n = 0; n < d.outer; ++n)
+    for (int64_t c = 0; c < d.channels; ++c)
+      for (int64_t i = 0; i < d.inner; ++i) {
+        const int64_t at = (n * d.channels + c) * d.inner + i;
+        double v = (static_cast<double>(x[at]) - mean[c]) * invstd[c] * (gamma ? gamma[c] : 1.0) +
+                   (beta ? beta[c] : 0.0) + (r ? r[at] : 0.0);
+        y[at] = static_cast<float>(v > 0.0 ? v : 0.0);
+      }
+}
+
+void bn_relu_backward_reference(float* dx, float* dr, float* dgamma, float* dbeta, const float* dy, const float* y,
+                                const float* x, const float* mean, const float* invstd, const float* gamma,
+                                const BnDims& d, bool batch_stats) {
+  const int64_t M = d.count();
+  for (int64_t c = 0; c < d.channels; ++c) {
+    auto at = [&](int64_t n, int64_t i) { return (n * d.channels + c) * d.inner + i; };
+    auto g = [&](int64_t j) { return y[j] > 0.0f ? static_cast<double>(dy[j]) : 0.0; };
+    auto xh = [&](int64_t j) { return (static_cast<double>(x[j]) - mean[c]) * invstd[c]; };
+    double sg = 0.0, sgx = 0.0;
+    for (int64_t n = 0; n < d.outer; ++n)
+      for (int64_t i = 0; i < d.inner; ++i) sg += g(at(n, i)), sgx += g(at(n, i)) * xh(at(n, i));
+    if (dgamma) dgamma[c] += static_cast<float>(sgx);
+    if (dbeta) dbeta[c] += static_cast<float>(sg);
+    const double k = (gamma ? gamma[c] : 1.0) * invstd[c];
+    for (int64_t n = 0; n < d.outer; ++n)
+      for (int64_t i = 0; i < d.inner; ++i) {
+        const int64_t j = at(n, i);
+        if (dr) dr[j] = static_cast<float>(dr[j] + g(j));
+        if (dx) {
+          const double v = batch_stats ? g(j) - sg / M - xh(j) * sgx / M : g(j);
+          dx[j] = static_cast<float>(dx[j] + k * v);
+        }
+      }
+  }
+}
+
+}  // namespace comac::kernels
