@@ -51,8 +51,9 @@ const float* band_columns(float* scratch, int64_t& ld, const float* x, const Con
   return scratch;
 }
 // Winograd F(4x4, 3x3) for 3x3 stride-1 pad-1 convs with at least 1024 output pixels and 16
-// channels each way: bench_winograd has it 2-2.5x faster than im2col on every such layer of
-// UNetResNet34, and about even or slower on the 20x30 and 10x15 maps of the narrow net.
+// channels each way (forward, input and weight gradients): bench_winograd has it 1.7-2.5x
+// faster than im2col on every such layer of UNetResNet34, and about even or slower on the
+// 20x30 and 10x15 maps of the narrow net.
 constexpr int64_t kWinogradMinPixels = 1024, kWinogradMinChannels = 16;
 bool use_winograd(const Conv2dShape& s) {
   return winograd_applicable(s) && s.N * s.H * s.W >= kWinogradMinPixels && s.Ci >= kWinogradMinChannels &&
@@ -159,7 +160,7 @@ void conv2d_backward_input_im2col(float* dx, const float* dy, const float* w, co
 // (all images, in order) are cut into t.groups contiguous runs; each (run, block of output
 // channels) accumulates its own partial, and the partials are added in run order: a fixed
 // order, whatever the thread count. One run accumulates straight into dw.
-void conv2d_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s) {
+void conv2d_backward_weight_im2col(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s) {
   conv2d_check(s);
   const Conv2dTiling t = conv2d_tiling(s);
   const int64_t HoWo = s.Ho() * s.Wo(), ckk = s.Ci * s.Kh * s.Kw, wsize = s.Co * ckk;
@@ -202,6 +203,12 @@ void conv2d_backward_input(float* dx, const float* dy, const float* w, const Con
   conv2d_check(s);
   if (use_winograd(s)) winograd_conv3x3_backward_input(dx, dy, w, s, 4);
   else conv2d_backward_input_im2col(dx, dy, w, s);
+}
+
+void conv2d_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s) {
+  conv2d_check(s);
+  if (use_winograd(s)) winograd_conv3x3_backward_weight(dw, db, dy, x, s, 4);
+  else conv2d_backward_weight_im2col(dw, db, dy, x, s);
 }
 
 // ---- references: direct loops, double accumulation ---------------------------------------

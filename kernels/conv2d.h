@@ -42,6 +42,7 @@ void conv2d_backward_weight(float* dw, float* db, const float* dy, const float* 
 // The im2col + GEMM paths (what the two above run for shapes where Winograd does not pay).
 void conv2d_forward_im2col(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s);
 void conv2d_backward_input_im2col(float* dx, const float* dy, const float* w, const Conv2dShape& s);
+void conv2d_backward_weight_im2col(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s);
 
 // Plain references: direct loops, double accumulation.
 void conv2d_forward_reference(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s);

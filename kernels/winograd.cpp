@@ -76,6 +76,26 @@ struct Tf<4> {
       out[5][k] = g2;
     }
   }
+  // The adjoints, for the weight gradient: out = A in (4 -> 6) on an output-gradient tile,
+  // out = G^T in (6 -> 3) back to the filter.
+  static inline void grad_output1(float o[6], const float d[4]) {
+    const float e = d[0] + d[2], f = d[1] + d[3], h = d[0] + 4.0f * d[2], q = 2.0f * d[1] + 8.0f * d[3];
+    o[0] = d[0];
+    o[1] = e + f;
+    o[2] = e - f;
+    o[3] = h + q;
+    o[4] = h - q;
+    o[5] = d[3];
+  }
+  static void filter_adjoint(float* const out[3], const float* const in[6], int64_t n) {
+#pragma omp simd
+    for (int64_t k = 0; k < n; ++k) {
+      const float u0 = in[0][k], u1 = in[1][k], u2 = in[2][k], u3 = in[3][k], u4 = in[4][k], u5 = in[5][k];
+      out[0][k] = 0.25f * u0 - (u1 + u2) * (1.0f / 6.0f) + (u3 + u4) * (1.0f / 24.0f);
+      out[1][k] = (u2 - u1) * (1.0f / 6.0f) + (u3 - u4) * (1.0f / 12.0f);
+      out[2][k] = (u3 + u4 - u1 - u2) * (1.0f / 6.0f) + u5;
+    }
+  }
 };
 
 template <>
@@ -118,6 +138,21 @@ struct Tf<2> {
       out[3][k] = g2;
     }
   }
+  static inline void grad_output1(float o[4], const float d[2]) {
+    o[0] = d[0];
+    o[1] = d[0] + d[1];
+    o[2] = d[0] - d[1];
+    o[3] = -d[1];
+  }
+  static void filter_adjoint(float* const out[3], const float* const in[4], int64_t n) {
+#pragma omp simd
+    for (int64_t k = 0; k < n; ++k) {
+      const float h = 0.5f * (in[1][k] + in[2][k]);
+      out[0][k] = in[0][k] + h;
+      out[1][k] = 0.5f * (in[1][k] - in[2][k]);
+      out[2][k] = h + in[3][k];
+    }
+  }
 };
 
 // Tiles per work item: V[36][Ci][T] and M[36][co_block][T] together within kItemBudget (they
@@ -129,6 +164,7 @@ constexpr int64_t kItemBudget = 3 << 20;
 constexpr int64_t kMinTileBlock = 96, kMaxTileBlock = 480;
 constexpr int64_t kMaxCoBlock = 128;
 constexpr int64_t kMinItems = 4;
+constexpr int64_t kMaxGradPartials = 12 << 20;  // floats of weight-gradient partial sums (48 MB)
 
 // The conv the kernel runs: `cin` input channels -> `cout` output channels over [N, *, H, W].
 struct Geometry {
@@ -283,6 +319,135 @@ void output_transform_segment(float* y_c, const float* Mb, int64_t plane_stride,
   }
 }
 
+// W[k][co][k0 + j] = (A dy_t A^T)[k] for the tiles of one row segment of image n, channel co
+// of the output gradient (the 36 planes plane_stride apart; dy read as zero past the image's
+// edges). Scratch: A * M * nt floats.
+template <int M>
+void grad_output_transform_segment(float* W, int64_t plane_stride, const float* dy_c, const Geometry& g, int64_t th,
+                                   int64_t tw0, int64_t tw1, float* scratch) {
+  constexpr int A = Tf<M>::A;
+  const int64_t nt = tw1 - tw0;
+  float* R = scratch;  // R[i][b][k]: row i of the dy tile transformed along its columns
+  const int64_t kfull = std::clamp<int64_t>(g.W / M - tw0, 0, nt);
+  for (int i = 0; i < M; ++i) {
+    const int64_t r = th * M + i;
+    float* Ri = R + i * A * nt;
+    if (r >= g.H) {
+      std::fill(Ri, Ri + A * nt, 0.0f);
+      continue;
+    }
+    const float* dr = dy_c + r * g.W + tw0 * M;  // column j of tile k: dr[k * M + j]
+#pragma omp simd
+    for (int64_t k = 0; k < kfull; ++k) {
+      float d[M], o[A];
+      for (int j = 0; j < M; ++j) d[j] = dr[k * M + j];
+      Tf<M>::grad_output1(o, d);
+      for (int b = 0; b < A; ++b) Ri[b * nt + k] = o[b];
+    }
+    for (int64_t k = kfull; k < nt; ++k) {  // a tile past the right edge
+      float d[M], o[A];
+      for (int j = 0; j < M; ++j) d[j] = (tw0 + k) * M + j < g.W ? dr[k * M + j] : 0.0f;
+      Tf<M>::grad_output1(o, d);
+      for (int b = 0; b < A; ++b) Ri[b * nt + k] = o[b];
+    }
+  }
+  for (int b = 0; b < A; ++b) {  // along the tile's rows
+#pragma omp simd
+    for (int64_t k = 0; k < nt; ++k) {
+      float d[M], o[A];
+      for (int i = 0; i < M; ++i) d[i] = R[(i * A + b) * nt + k];
+      Tf<M>::grad_output1(o, d);
+      for (int a = 0; a < A; ++a) W[(a * A + b) * plane_stride + k] = o[a];
+    }
+  }
+}
+
+// dw[p] += G^T dU[.][p] G for the filters p = co * Ci + ci (dU[k][p], `count` filters), 9
+// floats each; the partial sums of `groups` runs (count * A * A apart) are added in order first.
+template <int M>
+void filter_adjoint_transform(float* dw, const float* dU, int64_t groups, int64_t count) {
+  constexpr int A = Tf<M>::A, AA = A * A;
+  constexpr int64_t kChunk = 256;
+  const int64_t chunks = ceil_div(count, kChunk);
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t c = 0; c < chunks; ++c) {
+    const int64_t p0 = c * kChunk, n = std::min(kChunk, count - p0);
+    float u[AA][kChunk], t[A][3][kChunk], o[3][3][kChunk];
+    for (int k = 0; k < AA; ++k) {
+      const float* src = dU + k * count + p0;
+      std::copy(src, src + n, u[k]);
+      for (int64_t gr = 1; gr < groups; ++gr) {
+        const float* part = src + gr * AA * count;
+#pragma omp simd
+        for (int64_t q = 0; q < n; ++q) u[k][q] += part[q];
+      }
+    }
+    for (int a = 0; a < A; ++a) {  // along b (the kw direction): t[a][kw] = sum_b G[b][kw] u[a][b]
+      const float* in[A];
+      float* out[3] = {t[a][0], t[a][1], t[a][2]};
+      for (int b = 0; b < A; ++b) in[b] = u[a * A + b];
+      Tf<M>::filter_adjoint(out, in, n);
+    }
+    for (int kw = 0; kw < 3; ++kw) {  // along a (kh): o[kh][kw] = sum_a G[a][kh] t[a][kw]
+      const float* in[A];
+      float* out[3] = {o[0][kw], o[1][kw], o[2][kw]};
+      for (int a = 0; a < A; ++a) in[a] = t[a][kw];
+      Tf<M>::filter_adjoint(out, in, n);
+    }
+    for (int j = 0; j < 9; ++j) {
+      float* dst = dw + p0 * 9 + j;
+      const float* oj = o[j / 3][j % 3];
+#pragma omp simd
+      for (int64_t q = 0; q < n; ++q) dst[q * 9] += oj[q];
+    }
+  }
+}
+
+// Weight gradient: dU[k][co][ci] = sum over tiles of W[k][co][t] V[k][ci][t], per (group of
+// tile blocks, block of output channels) work item into the group's partial, then
+// dw += G^T (sum of partials in group order) G.
+template <int M>
+void winograd_weight_grad_run(float* dw, const float* dy, const float* x, const Conv2dShape& s) {
+  constexpr int A = Tf<M>::A, AA = A * A;
+  const Geometry g{s.N, s.Ci, s.Co, s.H, s.W};
+  const WinogradTiling t = winograd_weight_grad_tiling(s, M);
+  const int64_t tiles = s.N * t.tiles_h * t.tiles_w, HW = s.H * s.W, count = s.Co * s.Ci;
+  const int64_t tile_blocks = ceil_div(tiles, t.tile_block), co_blocks = ceil_div(s.Co, t.co_block);
+  Arena& arena = thread_arena();
+  Arena::Scope outer(arena);
+  float* dU = arena.alloc<float>(static_cast<size_t>(t.groups * AA * count));  // [group][k][co][ci]
+  const int64_t scratch_floats = (AA + A) * t.tiles_w + 64;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
+  for (int64_t it = 0; it < t.groups * co_blocks; ++it) {
+    const int64_t gr = it / co_blocks, cb = it % co_blocks;
+    const int64_t co0 = cb * t.co_block, nco = std::min(t.co_block, s.Co - co0);
+    float* part = dU + gr * AA * count;
+    Arena& ta = thread_arena();
+    for (int64_t tb = gr * tile_blocks / t.groups; tb < (gr + 1) * tile_blocks / t.groups; ++tb) {
+      const int64_t t0 = tb * t.tile_block, t1 = std::min(tiles, t0 + t.tile_block), nt = t1 - t0;
+      const bool first = tb == gr * tile_blocks / t.groups;
+      Arena::Scope scope(ta);
+      float* V = ta.alloc<float>(static_cast<size_t>(AA * s.Ci * nt));  // V[k][ci][tile]
+      float* W = ta.alloc<float>(static_cast<size_t>(AA * nco * nt));   // W[k][co][tile]
+      float* scratch = ta.alloc<float>(static_cast<size_t>(scratch_floats));
+      for (int64_t ci = 0; ci < s.Ci; ++ci)
+        for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
+          input_transform_segment<M>(V + ci * nt + k0, s.Ci * nt, x + (n * s.Ci + ci) * HW, g, th, tw0, tw1, scratch);
+        });
+      for (int64_t co = 0; co < nco; ++co)
+        for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
+          grad_output_transform_segment<M>(W + co * nt + k0, nco * nt, dy + (n * s.Co + co0 + co) * HW, g, th, tw0,
+                                           tw1, scratch);
+        });
+      for (int k = 0; k < AA; ++k)
+        gemm(part + k * count + co0 * s.Ci, W + k * nco * nt, V + k * s.Ci * nt,
+             {.M = nco, .N = s.Ci, .K = nt, .trans_b = true, .beta = first ? 0.0f : 1.0f, .lda = nt, .ldb = nt,
+              .ldc = s.Ci});
+    }
+  }
+  filter_adjoint_transform<M>(dw, dU, t.groups, count);
+}
+
 template <int M>
 void winograd_run(float* y, const float* x, const float* w, const float* b, const Geometry& g, bool rotated,
                   bool accumulate) {
@@ -354,6 +519,19 @@ WinogradTiling winograd_tiling(const Conv2dShape& s, int tile_m) {
   return t;
 }
 
+WinogradTiling winograd_weight_grad_tiling(const Conv2dShape& s, int tile_m) {
+  WinogradTiling t = winograd_tiling(s, tile_m);
+  const int64_t tiles = s.N * t.tiles_h * t.tiles_w, tile_blocks = ceil_div(tiles, t.tile_block);
+  t.co_block = balanced_block(s.Co, kMaxCoBlock);
+  const int64_t co_blocks = ceil_div(s.Co, t.co_block);
+  // Partial sums per group of tile blocks cost 36 * Co * Ci floats each: as many groups as
+  // make kMinItems items, no more than the blocks, none beyond kMaxGradPartials floats.
+  const int64_t partial = (tile_m + 2) * (tile_m + 2) * s.Co * s.Ci;
+  t.groups = std::clamp<int64_t>(ceil_div(kMinItems, co_blocks), 1, tile_blocks);
+  t.groups = std::max<int64_t>(1, std::min(t.groups, kMaxGradPartials / partial));
+  return t;
+}
+
 void winograd_conv3x3_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s,
                               int tile_m) {
   check_winograd(s, tile_m, "winograd_conv3x3_forward");
@@ -367,6 +545,14 @@ void winograd_conv3x3_backward_input(float* dx, const float* dy, const float* w,
   const Geometry g{s.N, s.Co, s.Ci, s.H, s.W};  // dy (Co channels) -> dx (Ci channels)
   if (tile_m == 4) winograd_run<4>(dx, dy, w, nullptr, g, true, true);
   else winograd_run<2>(dx, dy, w, nullptr, g, true, true);
+}
+
+void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s,
+                                      int tile_m) {
+  check_winograd(s, tile_m, "winograd_conv3x3_backward_weight");
+  if (tile_m == 4) winograd_weight_grad_run<4>(dw, dy, x, s);
+  else winograd_weight_grad_run<2>(dw, dy, x, s);
+  if (db) add_channel_sums(db, dy, s.N, s.Co, s.H * s.W);
 }
 
 }  // namespace comac::kernels

@@ -13,7 +13,8 @@
 // them in a fixed order: the bits do not depend on the thread count.
 //
 // The input gradient of a stride-1 3x3 conv is the same conv of dy with the kernel rotated by
-// 180 degrees and its channel axes swapped; winograd_conv3x3_backward_input runs it so.
+// 180 degrees and its channel axes swapped; winograd_conv3x3_backward_input runs it so. The
+// weight gradient uses the adjoint transforms (A on dy tiles, G^T back to the filter).
 #pragma once
 #include <cstdint>
 
@@ -31,12 +32,21 @@ void winograd_conv3x3_forward(float* y, const float* x, const float* w, const fl
 void winograd_conv3x3_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s,
                                      int tile_m = 4);
 
+// dw += the weight gradient, db += sum of dy per channel (db may be null); shapes as
+// conv2d_backward_weight. dU[k][co][ci] = sum over tiles of (A dy_t A^T)[k][co] (B^T x_t B)[k][ci]
+// as 36 GEMMs over the tiles, then dw += G^T dU G; partial sums per group of tile blocks are
+// added in group order (a fixed order, whatever the thread count).
+void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s,
+                                      int tile_m = 4);
+
 // The blocking (exposed so that tests sweep sizes around its edges).
 struct WinogradTiling {
   int64_t tiles_h = 1, tiles_w = 1;  // tiles per image
-  int64_t tile_block = 1;            // tiles per work item
+  int64_t tile_block = 1;            // tiles per work item (per GEMM for the weight gradient)
   int64_t co_block = 1;              // output channels per work item
+  int64_t groups = 1;                // weight gradient: runs of tile blocks with their own partial
 };
 WinogradTiling winograd_tiling(const Conv2dShape& s, int tile_m);
+WinogradTiling winograd_weight_grad_tiling(const Conv2dShape& s, int tile_m);
 
 }  // namespace comac::kernels

@@ -1,6 +1,6 @@
 // The 3x3 stride-1 convs of UNetResNet34 on the padded 304x480 image (every such layer shape
-// of the network), im2col + GEMM against Winograd F(4x4, 3x3) and F(2x2, 3x3): forward and
-// input gradient, at 1 and 2 threads. FLOP/s counts the direct conv's FLOPs (2 per
+// of the network), im2col + GEMM against Winograd F(4x4, 3x3) and F(2x2, 3x3): forward, input
+// gradient and weight gradient, at 1 and 2 threads. FLOP/s counts the direct conv's FLOPs (2 per
 // multiply-add of the 3x3 window), so the rates compare time for the same result.
 // Names: BM_Conv3x3<Pass>/<algo>/<ci>to<co>_<h>x<w>/threads:<t>, algo in im2col, wino4, wino2.
 // Counter rel_err: max |result - im2col result| / max |im2col result| (Winograd's rounding
@@ -38,6 +38,33 @@ Tensor filled(const Shape& s, Rng& rng) {
   Tensor t = Tensor::empty(s);
   for (int64_t i = 0; i < t.numel(); ++i) t[i] = rng.uniform(-1.0f, 1.0f);
   return t;
+}
+
+// The weight gradient (dw and db).
+void run_weight_grad(benchmark::State& state, const Layer& l, int algo, int threads) {
+  set_num_threads(threads);
+  const Conv2dShape s{.N = 1, .Ci = l.ci, .H = l.h, .W = l.w, .Co = l.co, .Kh = 3, .Kw = 3, .pad_h = 1, .pad_w = 1};
+  Rng rng(1);
+  Tensor x = filled({1, s.Ci, s.H, s.W}, rng), dy = filled({1, s.Co, s.H, s.W}, rng);
+  Tensor dw = Tensor::zeros({s.Co, s.Ci, 3, 3}), db = Tensor::zeros({s.Co});
+  for (auto _ : state) {
+    if (algo == 0) conv2d_backward_weight_im2col(dw.data(), db.data(), dy.data(), x.data(), s);
+    else winograd_conv3x3_backward_weight(dw.data(), db.data(), dy.data(), x.data(), s, algo);
+    benchmark::DoNotOptimize(dw.data());
+  }
+  Tensor ref = Tensor::zeros(dw.shape()), got = Tensor::zeros(dw.shape());
+  conv2d_backward_weight_im2col(ref.data(), nullptr, dy.data(), x.data(), s);
+  if (algo == 0) conv2d_backward_weight_im2col(got.data(), nullptr, dy.data(), x.data(), s);
+  else winograd_conv3x3_backward_weight(got.data(), nullptr, dy.data(), x.data(), s, algo);
+  double err = 0, mx = 0;
+  for (int64_t i = 0; i < ref.numel(); ++i) {
+    err = std::max(err, static_cast<double>(std::fabs(got[i] - ref[i])));
+    mx = std::max(mx, static_cast<double>(std::fabs(ref[i])));
+  }
+  state.counters["rel_err"] = err / mx;
+  state.counters["FLOP/s"] = benchmark::Counter(s.flops(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = threads;
+  state.counters["layers_in_net"] = l.count;
 }
 
 void run(benchmark::State& state, const Layer& l, int algo, bool input_grad, int threads) {
@@ -92,6 +119,16 @@ const bool kRegistered = [] {
               ->UseRealTime()
               ->Unit(benchmark::kMillisecond);
         }
+  for (const Layer& l : kLayers)
+    for (int algo : {0, 4, 2})
+      for (int t : {1, 2}) {
+        const std::string name = std::string("BM_Conv3x3WeightGrad/") + algos[algo] + "/" + std::to_string(l.ci) +
+                                 "to" + std::to_string(l.co) + "_" + std::to_string(l.h) + "x" + std::to_string(l.w) +
+                                 "/threads:" + std::to_string(t);
+        benchmark::RegisterBenchmark(name.c_str(), [l, algo, t](benchmark::State& st) { run_weight_grad(st, l, algo, t); })
+            ->UseRealTime()
+            ->Unit(benchmark::kMillisecond);
+      }
   return true;
 }();
 

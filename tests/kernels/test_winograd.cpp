@@ -1,5 +1,5 @@
 // Winograd F(4x4, 3x3) and F(2x2, 3x3) against the direct double-accumulation reference,
-// forward and input gradient, over sizes around the tile edges (H, W = 1 .. m+2 and around
+// forward, input gradient and weight gradient, over sizes around the tile edges (H, W = 1 .. m+2 and around
 // multiples of m), tile blocks that cross tile rows and images, output-channel splits; bit
 // identity at 1 and 2 threads; conv2d's dispatch; the error messages.
 //
@@ -14,6 +14,7 @@
 #include <cmath>
 
 #include "kernels/conv2d.h"
+#include "kernels/conv_common.h"
 #include "kernels/winograd.h"
 #include "tests/kernels/test_conv2d_util.h"
 #include "tests/kernels/thread_counts.h"
@@ -57,6 +58,18 @@ void check_shape(const Conv2dShape& s, int m, Rng& rng) {
   conv2d_backward_input_reference(dr.data(), dy.data(), w.data(), s);
   EXPECT_TRUE(dx.guards_intact()) << s.str() << " m=" << m;
   EXPECT_LE(rel_to_max(dx.interior(), dr), tolerance(m)) << "input grad " << s.str() << " m=" << m;
+
+  const Tensor dw0 = test::random_tensor(w.shape(), rng), db0 = test::random_tensor({s.Co}, rng);
+  test::Guarded dw(w.shape(), &dw0);
+  Tensor db = db0.clone(), dwr = dw0.clone(), dbr = db0.clone();
+  winograd_conv3x3_backward_weight(dw.data(), db.data(), dy.data(), x.data(), s, m);
+  conv2d_backward_weight_reference(dwr.data(), dbr.data(), dy.data(), x.data(), s);
+  EXPECT_TRUE(dw.guards_intact()) << s.str() << " m=" << m;
+  // The accumulated-onto values are O(1); the gradient itself is O(sqrt(N H W)).
+  Tensor dwr_only = dwr.clone(), dw_only = dw.interior();
+  for (int64_t i = 0; i < dw_only.numel(); ++i) dw_only[i] -= dw0[i], dwr_only[i] -= dw0[i];
+  EXPECT_LE(rel_to_max(dw_only, dwr_only), tolerance(m)) << "weight grad " << s.str() << " m=" << m;
+  EXPECT_LE(test::max_scaled_error(db, dbr, 1e-5 * s.N * s.H * s.W, 1e-5), 1.0) << "bias grad " << s.str();
 }
 }  // namespace
 
@@ -72,18 +85,21 @@ TEST(Winograd, MatchesReferenceAcrossBlocksRowsImagesAndChannelSplits) {
   Rng rng(2);
   // Shapes chosen (and checked) so that tile blocks start mid-row and mid-image, and the
   // output channels are split between work items.
-  const Conv2dShape cases[] = {shape3x3(2, 24, 40, 23, 37), shape3x3(3, 100, 20, 18, 50), shape3x3(1, 64, 48, 19, 30)};
-  bool saw_mid_row = false, saw_co_split = false, saw_multi_block = false;
+  const Conv2dShape cases[] = {shape3x3(2, 24, 40, 23, 37), shape3x3(3, 100, 20, 18, 50), shape3x3(1, 64, 48, 19, 30),
+                               shape3x3(2, 16, 24, 60, 70)};
+  bool saw_mid_row = false, saw_co_split = false, saw_multi_block = false, saw_groups = false;
   for (const Conv2dShape& s : cases)
     for (int m : {2, 4}) {
-      const WinogradTiling t = winograd_tiling(s, m);
+      const WinogradTiling t = winograd_tiling(s, m), tw = winograd_weight_grad_tiling(s, m);
       const int64_t tiles = s.N * t.tiles_h * t.tiles_w;
       saw_multi_block |= t.tile_block < tiles;
       saw_mid_row |= t.tile_block < tiles && t.tile_block % t.tiles_w != 0;
       saw_co_split |= t.co_block < s.Co;
+      saw_groups |= tw.groups > 1 && tw.tile_block < tiles && tw.groups < ceil_div(tiles, tw.tile_block);
       check_shape(s, m, rng);
     }
-  EXPECT_TRUE(saw_multi_block && saw_mid_row && saw_co_split) << "the cases no longer reach the blocking edges";
+  EXPECT_TRUE(saw_multi_block && saw_mid_row && saw_co_split && saw_groups)
+      << "the cases no longer reach the blocking edges";
 }
 
 TEST(Winograd, BitIdenticalAtOneAndTwoThreads) {
@@ -93,14 +109,14 @@ TEST(Winograd, BitIdenticalAtOneAndTwoThreads) {
   const Tensor b = test::random_tensor({s.Co}, rng), dy = test::random_tensor({s.N, s.Co, s.H, s.W}, rng);
   for (int m : {2, 4}) {
     auto run = [&] {
-      Tensor y = Tensor::empty(dy.shape()), dx = Tensor::zeros(x.shape());
+      Tensor y = Tensor::empty(dy.shape()), dx = Tensor::zeros(x.shape()), dw = Tensor::zeros(w.shape());
       winograd_conv3x3_forward(y.data(), x.data(), w.data(), b.data(), s, m);
       winograd_conv3x3_backward_input(dx.data(), dy.data(), w.data(), s, m);
-      return std::make_pair(y, dx);
+      winograd_conv3x3_backward_weight(dw.data(), nullptr, dy.data(), x.data(), s, m);
+      return std::vector<Tensor>{y, dx, dw};
     };
     auto one = test::at_threads(1, run), two = test::at_threads(2, run);
-    EXPECT_TRUE(test::bitwise_equal(one.first, two.first)) << "m=" << m;
-    EXPECT_TRUE(test::bitwise_equal(one.second, two.second)) << "m=" << m;
+    for (int i = 0; i < 3; ++i) EXPECT_TRUE(test::bitwise_equal(one[i], two[i])) << "m=" << m << " output " << i;
   }
 }
 
