@@ -55,11 +55,13 @@ const float* band_columns(float* scratch, int64_t& ld, const float* x, const Con
 // faster than im2col on every such layer of UNetResNet34, and about even or slower on the
 // 20x30 and 10x15 maps of the narrow net.
 constexpr int64_t kWinogradMinPixels = 1024, kWinogradMinChannels = 16;
-bool use_winograd(const Conv2dShape& s) {
+bool use_winograd(const Conv2dShape& s) { return conv2d_uses_winograd(s); }
+}  // namespace
+
+bool conv2d_uses_winograd(const Conv2dShape& s) {
   return winograd_applicable(s) && s.N * s.H * s.W >= kWinogradMinPixels && s.Ci >= kWinogradMinChannels &&
          s.Co >= kWinogradMinChannels;
 }
-}  // namespace
 
 std::string Conv2dShape::str() const {
   return comac::str("x[", N, ",", Ci, ",", H, ",", W, "] w[", Co, ",", Ci, ",", Kh, ",", Kw, "] stride ", stride_h,

@@ -39,6 +39,10 @@ void conv2d_backward_input(float* dx, const float* dy, const float* w, const Con
 // dw += dy (x) x, db += sum of dy over n, oh, ow (db may be null)
 void conv2d_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s);
 
+// True when the three kernels above run Winograd F(4x4, 3x3) (kernels/winograd.h) for this
+// shape: 3x3, stride 1, padding 1, at least 1024 output pixels, 16 channels each way.
+bool conv2d_uses_winograd(const Conv2dShape& s);
+
 // The im2col + GEMM paths (what the two above run for shapes where Winograd does not pay).
 void conv2d_forward_im2col(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s);
 void conv2d_backward_input_im2col(float* dx, const float* dy, const float* w, const Conv2dShape& s);

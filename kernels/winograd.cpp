@@ -171,6 +171,22 @@ struct Geometry {
   int64_t N, cin, cout, H, W;
 };
 
+// The channel planes of an NCHW tensor given whole (b null) or as two tensors stacked along
+// the channels, [a (ca channels); b]: the decoder's concat(skip, up) without the copy. A null
+// part of an output is skipped.
+template <class T>
+struct Planes {
+  T* a;
+  T* b;
+  int64_t ca, cb, HW;
+  T* at(int64_t n, int64_t c) const {
+    if (c < ca) return a ? a + (n * ca + c) * HW : nullptr;
+    return b ? b + (n * cb + c - ca) * HW : nullptr;
+  }
+};
+template <class T>
+Planes<T> whole(T* p, int64_t c, int64_t HW) { return {p, nullptr, c, 0, HW}; }
+
 // Calls fn(n, th, tw0, tw1, k0) for each tile-row segment of the tiles [t0, t1) (flattened
 // over n, th, tw), k0 the segment's first tile relative to t0.
 template <class Fn>
@@ -407,7 +423,7 @@ void filter_adjoint_transform(float* dw, const float* dU, int64_t groups, int64_
 // tile blocks, block of output channels) work item into the group's partial, then
 // dw += G^T (sum of partials in group order) G.
 template <int M>
-void winograd_weight_grad_run(float* dw, const float* dy, const float* x, const Conv2dShape& s) {
+void winograd_weight_grad_run(float* dw, const float* dy, const Planes<const float>& x, const Conv2dShape& s) {
   constexpr int A = Tf<M>::A, AA = A * A;
   const Geometry g{s.N, s.Ci, s.Co, s.H, s.W};
   const WinogradTiling t = winograd_weight_grad_tiling(s, M);
@@ -432,7 +448,7 @@ void winograd_weight_grad_run(float* dw, const float* dy, const float* x, const 
       float* scratch = ta.alloc<float>(static_cast<size_t>(scratch_floats));
       for (int64_t ci = 0; ci < s.Ci; ++ci)
         for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
-          input_transform_segment<M>(V + ci * nt + k0, s.Ci * nt, x + (n * s.Ci + ci) * HW, g, th, tw0, tw1, scratch);
+          input_transform_segment<M>(V + ci * nt + k0, s.Ci * nt, x.at(n, ci), g, th, tw0, tw1, scratch);
         });
       for (int64_t co = 0; co < nco; ++co)
         for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
@@ -449,13 +465,13 @@ void winograd_weight_grad_run(float* dw, const float* dy, const float* x, const 
 }
 
 template <int M>
-void winograd_run(float* y, const float* x, const float* w, const float* b, const Geometry& g, bool rotated,
+void winograd_run(const Planes<float>& y, const Planes<const float>& x, const float* w, const float* b, const Geometry& g, bool rotated,
                   bool accumulate) {
   constexpr int A = Tf<M>::A, AA = A * A;
   const Conv2dShape s{.N = g.N, .Ci = g.cin, .H = g.H, .W = g.W, .Co = g.cout, .Kh = 3, .Kw = 3,
                       .pad_h = 1, .pad_w = 1};
   const WinogradTiling t = winograd_tiling(s, M);
-  const int64_t tiles = g.N * t.tiles_h * t.tiles_w, HW = g.H * g.W;
+  const int64_t tiles = g.N * t.tiles_h * t.tiles_w;
   const int64_t tile_blocks = ceil_div(tiles, t.tile_block), co_blocks = ceil_div(g.cout, t.co_block);
   Arena& arena = thread_arena();
   Arena::Scope outer(arena);
@@ -474,7 +490,7 @@ void winograd_run(float* y, const float* x, const float* w, const float* b, cons
     float* scratch = ta.alloc<float>(static_cast<size_t>(scratch_floats));
     for (int64_t ci = 0; ci < g.cin; ++ci)
       for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
-        input_transform_segment<M>(V + ci * nt + k0, g.cin * nt, x + (n * g.cin + ci) * HW, g, th, tw0, tw1,
+        input_transform_segment<M>(V + ci * nt + k0, g.cin * nt, x.at(n, ci), g, th, tw0, tw1,
                                    scratch);
       });
     for (int k = 0; k < AA; ++k)
@@ -486,7 +502,8 @@ void winograd_run(float* y, const float* x, const float* w, const float* b, cons
              {.M = nco, .N = nt, .K = g.cin, .ldb = nt, .ldc = nt});
     for (int64_t co = 0; co < nco; ++co)
       for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
-        output_transform_segment<M>(y + (n * g.cout + co0 + co) * HW, Mb + co * nt + k0, nco * nt, g, th, tw0, tw1,
+        float* y_c = y.at(n, co0 + co);
+        if (y_c) output_transform_segment<M>(y_c, Mb + co * nt + k0, nco * nt, g, th, tw0, tw1,
                                     b ? b[co0 + co] : 0.0f, accumulate, scratch);
       });
   }
@@ -532,27 +549,70 @@ WinogradTiling winograd_weight_grad_tiling(const Conv2dShape& s, int tile_m) {
   return t;
 }
 
-void winograd_conv3x3_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s,
-                              int tile_m) {
-  check_winograd(s, tile_m, "winograd_conv3x3_forward");
+namespace {
+// The public entry points, whole or stacked inputs alike.
+void forward(const Planes<float>& y, const Planes<const float>& x, const float* w, const float* b,
+             const Conv2dShape& s, int tile_m) {
   const Geometry g{s.N, s.Ci, s.Co, s.H, s.W};
   if (tile_m == 4) winograd_run<4>(y, x, w, b, g, false, false);
   else winograd_run<2>(y, x, w, b, g, false, false);
 }
+void backward_input(const Planes<float>& dx, const float* dy, const float* w, const Conv2dShape& s, int tile_m) {
+  const Geometry g{s.N, s.Co, s.Ci, s.H, s.W};  // dy (Co channels) -> dx (Ci channels)
+  const Planes<const float> in = whole(dy, s.Co, s.H * s.W);
+  if (tile_m == 4) winograd_run<4>(dx, in, w, nullptr, g, true, true);
+  else winograd_run<2>(dx, in, w, nullptr, g, true, true);
+}
+void backward_weight(float* dw, float* db, const float* dy, const Planes<const float>& x, const Conv2dShape& s,
+                     int tile_m) {
+  if (tile_m == 4) winograd_weight_grad_run<4>(dw, dy, x, s);
+  else winograd_weight_grad_run<2>(dw, dy, x, s);
+  if (db) add_channel_sums(db, dy, s.N, s.Co, s.H * s.W);
+}
+void check_split(const Conv2dShape& s, int64_t ca, const char* where) {
+  COMAC_CHECK(ca >= 1 && ca < s.Ci, where, ": the first input's ", ca, " channels must split the ", s.Ci,
+              " input channels of ", s.str());
+}
+}  // namespace
+
+void winograd_conv3x3_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s,
+                              int tile_m) {
+  check_winograd(s, tile_m, "winograd_conv3x3_forward");
+  const int64_t HW = s.H * s.W;
+  forward(whole(y, s.Co, HW), whole(x, s.Ci, HW), w, b, s, tile_m);
+}
 
 void winograd_conv3x3_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s, int tile_m) {
   check_winograd(s, tile_m, "winograd_conv3x3_backward_input");
-  const Geometry g{s.N, s.Co, s.Ci, s.H, s.W};  // dy (Co channels) -> dx (Ci channels)
-  if (tile_m == 4) winograd_run<4>(dx, dy, w, nullptr, g, true, true);
-  else winograd_run<2>(dx, dy, w, nullptr, g, true, true);
+  backward_input(whole(dx, s.Ci, s.H * s.W), dy, w, s, tile_m);
 }
 
 void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s,
                                       int tile_m) {
   check_winograd(s, tile_m, "winograd_conv3x3_backward_weight");
-  if (tile_m == 4) winograd_weight_grad_run<4>(dw, dy, x, s);
-  else winograd_weight_grad_run<2>(dw, dy, x, s);
-  if (db) add_channel_sums(db, dy, s.N, s.Co, s.H * s.W);
+  backward_weight(dw, db, dy, whole(x, s.Ci, s.H * s.W), s, tile_m);
+}
+
+void winograd_conv3x3_forward_cat(float* y, const float* xa, const float* xb, int64_t ca, const float* w,
+                                  const float* b, const Conv2dShape& s, int tile_m) {
+  check_winograd(s, tile_m, "winograd_conv3x3_forward_cat");
+  check_split(s, ca, "winograd_conv3x3_forward_cat");
+  const int64_t HW = s.H * s.W;
+  forward(whole(y, s.Co, HW), {xa, xb, ca, s.Ci - ca, HW}, w, b, s, tile_m);
+}
+
+void winograd_conv3x3_backward_input_cat(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
+                                         const Conv2dShape& s, int tile_m) {
+  check_winograd(s, tile_m, "winograd_conv3x3_backward_input_cat");
+  check_split(s, ca, "winograd_conv3x3_backward_input_cat");
+  backward_input({dxa, dxb, ca, s.Ci - ca, s.H * s.W}, dy, w, s, tile_m);
+}
+
+void winograd_conv3x3_backward_weight_cat(float* dw, float* db, const float* dy, const float* xa, const float* xb,
+                                          int64_t ca, const Conv2dShape& s, int tile_m) {
+  check_winograd(s, tile_m, "winograd_conv3x3_backward_weight_cat");
+  check_split(s, ca, "winograd_conv3x3_backward_weight_cat");
+  backward_weight(dw, db, dy, {xa, xb, ca, s.Ci - ca, s.H * s.W}, s, tile_m);
 }
 
 }  // namespace comac::kernels

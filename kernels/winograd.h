@@ -39,6 +39,16 @@ void winograd_conv3x3_backward_input(float* dx, const float* dy, const float* w,
 void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s,
                                       int tile_m = 4);
 
+// The same three with the input given as two tensors stacked along the channels, x = [xa; xb]
+// (xa [N, ca, H, W], xb [N, Ci - ca, H, W], 1 <= ca < Ci): a decoder's conv of
+// concat(skip, up) without building the concatenation. dxa or dxb may be null (not needed).
+void winograd_conv3x3_forward_cat(float* y, const float* xa, const float* xb, int64_t ca, const float* w,
+                                  const float* b, const Conv2dShape& s, int tile_m = 4);
+void winograd_conv3x3_backward_input_cat(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
+                                         const Conv2dShape& s, int tile_m = 4);
+void winograd_conv3x3_backward_weight_cat(float* dw, float* db, const float* dy, const float* xa, const float* xb,
+                                          int64_t ca, const Conv2dShape& s, int tile_m = 4);
+
 // The blocking (exposed so that tests sweep sizes around its edges).
 struct WinogradTiling {
   int64_t tiles_h = 1, tiles_w = 1;  // tiles per image

@@ -49,6 +49,7 @@ void* StoragePool::allocate(size_t bytes, size_t* capacity) {
       free_[idx] = *static_cast<void**>(block);
       st_.bytes_cached -= cap;
       st_.bytes_in_use += cap;
+      if (st_.bytes_in_use > st_.peak_in_use) st_.peak_in_use = st_.bytes_in_use;
       st_.reuses++;
       *capacity = cap;
       return block;
@@ -61,6 +62,7 @@ void* StoragePool::allocate(size_t bytes, size_t* capacity) {
   st_.os_allocations++;
   size_t held = st_.bytes_in_use + st_.bytes_cached;
   if (held > st_.peak_bytes) st_.peak_bytes = held;
+  if (st_.bytes_in_use > st_.peak_in_use) st_.peak_in_use = st_.bytes_in_use;
   *capacity = cap;
   return block;
 }
@@ -98,6 +100,7 @@ void StoragePool::trim() {
 void StoragePool::reset_peak() {
   std::lock_guard<std::mutex> lock(mu_);
   st_.peak_bytes = st_.bytes_in_use + st_.bytes_cached;
+  st_.peak_in_use = st_.bytes_in_use;
 }
 
 Storage* Storage::create(size_t bytes) {

@@ -17,6 +17,7 @@ struct PoolStats {
   size_t bytes_in_use = 0;     // held by live storages
   size_t bytes_cached = 0;     // freed blocks kept for reuse
   size_t peak_bytes = 0;       // high water of in_use + cached (what the process holds)
+  size_t peak_in_use = 0;      // high water of in_use (peak_bytes minus this: size-class fragmentation)
   uint64_t os_allocations = 0; // blocks taken from the system (a warm loop adds none)
   uint64_t reuses = 0;         // allocations served from a free list
 };

@@ -31,6 +31,9 @@ Conv2d::Conv2d(int64_t ci, int64_t co, int64_t k, int64_t stride_, int64_t pad_,
 }
 
 Var Conv2d::forward(const Var& x) { return conv2d(x, weight.var(), bias.defined() ? bias.var() : Var(), stride, pad); }
+Var Conv2d::forward_concat(const Var& a, const Var& b) {
+  return conv2d_concat(a, b, weight.var(), bias.defined() ? bias.var() : Var(), stride, pad);
+}
 
 ConvTranspose2d::ConvTranspose2d(int64_t ci, int64_t co, bool has_bias, Rng& rng) {
   COMAC_CHECK(ci >= 1 && co >= 1, "ConvTranspose2d(", ci, " -> ", co, "): channel counts must be positive");

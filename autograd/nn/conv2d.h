@@ -12,6 +12,8 @@ class Conv2d : public Module {
  public:
   Conv2d(int64_t ci, int64_t co, int64_t k, int64_t stride, int64_t pad, bool bias, Rng& rng);
   Var forward(const Var& x);  // [N, ci, H, W] -> [N, co, Ho, Wo]
+  // forward(concat(a, b)) without building the concatenation (a, b: [N, ca + cb = ci, H, W]).
+  Var forward_concat(const Var& a, const Var& b);
   Parameter weight, bias;     // [co, ci, k, k], [co] (undefined without bias)
   int64_t stride, pad;
 };

@@ -2,6 +2,7 @@
 
 #include "autograd/tape.h"
 #include "kernels/conv2d.h"
+#include "kernels/conv2d_cat.h"
 #include "kernels/conv_common.h"
 #include "kernels/conv_transpose2d.h"
 
@@ -41,6 +42,37 @@ Var conv2d(const Var& x, const Var& w, const Var& b, int64_t stride, int64_t pad
     else if (db)  // frozen weight, trainable bias
       k::add_channel_sums(db, out->grad.data(), s.N, s.Co, s.Ho() * s.Wo());
   });
+}
+
+Var conv2d_concat(const Var& a, const Var& b, const Var& w, const Var& bias, int64_t stride, int64_t pad) {
+  COMAC_CHECK(a.defined() && b.defined() && w.defined(), "conv2d_concat: undefined input or weight");
+  COMAC_CHECK(a.dim() == 4 && b.dim() == 4 && w.dim() == 4, "conv2d_concat: inputs ", a.shape().str(), ", ",
+              b.shape().str(), " and weight ", w.shape().str(), " must be [N, C, H, W] and [Co, Ci, Kh, Kw]");
+  COMAC_CHECK(a.size(0) == b.size(0) && a.size(2) == b.size(2) && a.size(3) == b.size(3), "conv2d_concat: inputs ",
+              a.shape().str(), " and ", b.shape().str(), " do not stack along the channels");
+  COMAC_CHECK(a.size(1) + b.size(1) == w.size(1), "conv2d_concat: inputs ", a.shape().str(), " + ", b.shape().str(),
+              " have ", a.size(1) + b.size(1), " channels, weight ", w.shape().str(), " expects ", w.size(1));
+  if (bias.defined()) check_shape(bias.value(), {w.size(0)}, "conv2d_concat bias");
+  const int64_t ca = a.size(1);
+  const k::Conv2dShape s{.N = a.size(0), .Ci = ca + b.size(1), .H = a.size(2), .W = a.size(3), .Co = w.size(0),
+                         .Kh = w.size(2), .Kw = w.size(3), .stride_h = stride, .stride_w = stride,
+                         .pad_h = pad, .pad_w = pad};
+  k::conv2d_check(s);
+  Tensor y = Tensor::empty({s.N, s.Co, s.Ho(), s.Wo()});
+  k::conv2d_forward_cat(y.data(), a.value().data(), b.value().data(), ca, w.value().data(), data_or_null(bias), s);
+  return make_result(conv2d_op_name(s), std::move(y), needs_grad({&a, &b, &w, &bias}),
+                     [a, b, w, bias, s, ca](Node* out) {
+                       if (a.requires_grad() || b.requires_grad())
+                         k::conv2d_backward_input_cat(a.requires_grad() ? a.grad_buffer().data() : nullptr,
+                                                      b.requires_grad() ? b.grad_buffer().data() : nullptr, ca,
+                                                      out->grad.data(), w.value().data(), s);
+                       float* db = bias.requires_grad() ? bias.grad_buffer().data() : nullptr;
+                       if (w.requires_grad())
+                         k::conv2d_backward_weight_cat(w.grad_buffer().data(), db, out->grad.data(),
+                                                       a.value().data(), b.value().data(), ca, s);
+                       else if (db)
+                         k::add_channel_sums(db, out->grad.data(), s.N, s.Co, s.Ho() * s.Wo());
+                     });
 }
 
 Var conv_transpose2d(const Var& x, const Var& w, const Var& b) {

@@ -6,7 +6,8 @@
 // Counters: fwd_GFLOP (conv + transposed-conv FLOPs of one forward, 2 per multiply-add),
 // GFLOP/s of the forward FLOPs per iteration (a step does about 3x that work), peak_rss_MB
 // (VmHWM of the process, reset before the benchmark by /proc/self/clear_refs), pool_peak_MB
-// (StoragePool high water over the benchmark), pool_os_allocs (StoragePool blocks taken from
+// (StoragePool high water over the benchmark, cached blocks included), pool_live_peak_MB (high
+// water of the bytes in live tensors; the difference is size-class fragmentation), pool_os_allocs (StoragePool blocks taken from
 // the system per timed iteration: 0 in a warm loop).
 //
 // Peak RSS is a process-wide figure and the pool keeps its blocks, so run one benchmark per
@@ -143,6 +144,7 @@ void run(benchmark::State& state, bool train) {
   state.counters["GFLOP/s"] = benchmark::Counter(fl * (train ? 3.0 : 1.0), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["peak_rss_MB"] = vm_hwm_mb();
   state.counters["pool_peak_MB"] = static_cast<double>(ps.peak_bytes) / (1 << 20);
+  state.counters["pool_live_peak_MB"] = static_cast<double>(ps.peak_in_use) / (1 << 20);
   state.counters["pool_os_allocs"] =
       static_cast<double>(ps.os_allocations - os0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));
   state.counters["threads"] = static_cast<double>(state.range(1));
@@ -154,9 +156,9 @@ void run(benchmark::State& state, bool train) {
 static void BM_UNet2D_Forward(benchmark::State& state) { run(state, false); }
 static void BM_UNet2D_TrainStep(benchmark::State& state) { run(state, true); }
 BENCHMARK(BM_UNet2D_Forward)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {1, 2}})
-    ->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
+    ->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_UNet2D_TrainStep)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {1, 2}})
-    ->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(4.0);
+    ->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // Per op family: forward and backward ms per training step (forward ops under the op profiler
 // are charged the time since the previous op, so module glue is included).

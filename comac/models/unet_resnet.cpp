@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "autograd/ops/basic.h"
-#include "autograd/ops/concat.h"
 #include "autograd/ops/dropout.h"
 #include "autograd/ops/norm.h"
 #include "autograd/ops/pool.h"
@@ -99,7 +98,7 @@ ag::Var UNetResNet::forward(const Tensor& image) {
   for (int s = 3; s >= 0; --s) {
     DecoderStage& d = dec_[s];
     ag::Var up = d.up_bn->forward_relu(d.up->forward(x));
-    x = d.conv->forward(ag::concat(e[s], up));
+    x = d.conv->forward_concat(e[s], up);  // conv(concat(skip, up)), the concatenation never built
     if (d.conv_bn) x = d.conv_bn->forward_relu(x);
   }
   return x;
