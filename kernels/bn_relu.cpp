@@ -73,28 +73,118 @@ float shift_of(const float* mean, const float* beta, float s, int64_t c) {
   return (beta ? beta[c] : 0.0f) - mean[c] * s;
 }
 
+// Where the output was positive: y > 0 from the stored output, or recomputed from x with the
+// per-channel scale and shift that made it (kFromX: y is never stored).
+template <bool kFromX>
+inline bool positive(const float* y, const float* x, int64_t i, float ps, float pt) {
+  if constexpr (kFromX) return x[i] * ps + pt > 0.0f;
+  else return y[i] > 0.0f;
+}
+
 // Sums of g = dy [y > 0] and g * xhat over one plane.
+template <bool kFromX>
 void grad_sums(double& s1, double& s2, const float* dy, const float* y, const float* x, int64_t n, float mean,
-               float invstd) {
-#define COMAC_LANE(i, u, v)            \
-  u = y[i] > 0.0f ? dy[i] : 0.0f;      \
+               float invstd, float ps, float pt) {
+#define COMAC_LANE(i, u, v)                                           \
+  u = positive<kFromX>(y, x, i, ps, pt) ? dy[i] : 0.0f;               \
   v = u * ((x[i] - mean) * invstd)
   COMAC_BN_PLANE_SUMS(s1, s2, n, COMAC_LANE)
 #undef COMAC_LANE
 }
 // dx += k (g - a - xhat b), dr += g over one plane.
+template <bool kFromX>
 void grad_apply(float* dx, float* dr, const float* dy, const float* y, const float* x, int64_t n, float mean,
-                float invstd, float k, float a, float b) {
+                float invstd, float k, float a, float b, float ps, float pt) {
   if (dx) {
 #pragma omp simd
     for (int64_t i = 0; i < n; ++i) {
-      const float g = y[i] > 0.0f ? dy[i] : 0.0f;
+      const float g = positive<kFromX>(y, x, i, ps, pt) ? dy[i] : 0.0f;
       dx[i] += k * (g - a - (x[i] - mean) * invstd * b);
     }
   }
   if (dr) {
 #pragma omp simd
-    for (int64_t i = 0; i < n; ++i) dr[i] += y[i] > 0.0f ? dy[i] : 0.0f;
+    for (int64_t i = 0; i < n; ++i) dr[i] += positive<kFromX>(y, x, i, ps, pt) ? dy[i] : 0.0f;
+  }
+}
+
+// The backward over any layout; kFromX recomputes the mask from x, scale, shift (no residual).
+template <bool kFromX>
+void backward_impl(float* dx, float* dr, float* dgamma, float* dbeta, const float* dy, const float* y, const float* x,
+                   const float* mean, const float* invstd, const float* gamma, const float* scale, const float* shift,
+                   const BnDims& d, bool batch_stats) {
+  const int64_t C = d.channels, M = d.count();
+  if (M == 0) return;
+  auto ps = [&](int64_t c) { return kFromX ? scale[c] : 0.0f; };
+  auto pt = [&](int64_t c) { return kFromX ? shift[c] : 0.0f; };
+  auto coeffs = [&](int64_t c, double s1, double s2, float& k, float& a, float& b) {
+    if (dgamma) dgamma[c] += static_cast<float>(s2);
+    if (dbeta) dbeta[c] += static_cast<float>(s1);
+    k = (gamma ? gamma[c] : 1.0f) * invstd[c];
+    a = batch_stats ? static_cast<float>(s1 / M) : 0.0f;
+    b = batch_stats ? static_cast<float>(s2 / M) : 0.0f;
+  };
+  if (d.inner == 1) {  // rows [N, C]: per-channel sums in double, then the update
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    double* s = arena.alloc<double>(static_cast<size_t>(2 * C));
+    float* kab = arena.alloc<float>(static_cast<size_t>(3 * C));
+    std::fill(s, s + 2 * C, 0.0);
+    for (int64_t row = 0; row < d.outer; ++row)
+      for (int64_t c = 0; c < C; ++c) {
+        const int64_t i = row * C + c;
+        const double g = positive<kFromX>(y, x, i, ps(c), pt(c)) ? dy[i] : 0.0f;
+        s[c] += g;
+        s[C + c] += g * ((static_cast<double>(x[i]) - mean[c]) * invstd[c]);
+      }
+    for (int64_t c = 0; c < C; ++c) coeffs(c, s[c], s[C + c], kab[c], kab[C + c], kab[2 * C + c]);
+    for (int64_t row = 0; row < d.outer; ++row)
+      for (int64_t c = 0; c < C; ++c) {
+        const int64_t i = row * C + c;
+        grad_apply<kFromX>(dx ? dx + i : nullptr, dr ? dr + i : nullptr, dy + i, y ? y + i : nullptr, x + i, 1,
+                           mean[c], invstd[c], kab[c], kab[C + c], kab[2 * C + c], ps(c), pt(c));
+      }
+    return;
+  }
+  const bool need_dx = dx || dr;
+  auto at = [](const float* p, int64_t o) { return p ? p + o : nullptr; };
+  if (d.outer == 1) {  // one plane per channel: sums then update, in cache
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+    for (int64_t c = 0; c < C; ++c) {
+      const int64_t o = c * d.inner;
+      double s1 = 0.0, s2 = 0.0;
+      grad_sums<kFromX>(s1, s2, dy + o, at(y, o), x + o, d.inner, mean[c], invstd[c], ps(c), pt(c));
+      float k, a, b;
+      coeffs(c, s1, s2, k, a, b);
+      if (need_dx)
+        grad_apply<kFromX>(dx ? dx + o : nullptr, dr ? dr + o : nullptr, dy + o, at(y, o), x + o, d.inner, mean[c],
+                           invstd[c], k, a, b, ps(c), pt(c));
+    }
+    return;
+  }
+  const int64_t planes = d.outer * C;
+  Arena& arena = thread_arena();
+  Arena::Scope scope(arena);
+  double* part = arena.alloc<double>(static_cast<size_t>(2 * planes));
+  float* kab = arena.alloc<float>(static_cast<size_t>(3 * C));
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t pl = 0; pl < planes; ++pl) {
+    const int64_t c = pl % C, o = pl * d.inner;
+    double s1 = 0.0, s2 = 0.0;
+    grad_sums<kFromX>(s1, s2, dy + o, at(y, o), x + o, d.inner, mean[c], invstd[c], ps(c), pt(c));
+    part[2 * pl] = s1, part[2 * pl + 1] = s2;
+  }
+  for (int64_t c = 0; c < C; ++c) {
+    double s1 = 0.0, s2 = 0.0;
+    for (int64_t n = 0; n < d.outer; ++n) s1 += part[2 * (n * C + c)], s2 += part[2 * (n * C + c) + 1];
+    coeffs(c, s1, s2, kab[c], kab[C + c], kab[2 * C + c]);
+  }
+  if (!need_dx) return;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+  for (int64_t pl = 0; pl < planes; ++pl) {
+    const int64_t c = pl % C, o = pl * d.inner;
+    grad_apply<kFromX>(dx ? dx + o : nullptr, dr ? dr + o : nullptr, dy + o, at(y, o), x + o, d.inner, mean[c],
+                       invstd[c], kab[c], kab[C + c], kab[2 * C + c], ps(c), pt(c));
   }
 }
 
@@ -168,75 +258,20 @@ void bn_relu_forward_batch(float* y, float* mean, float* var, float* invstd, con
 void bn_relu_backward(float* dx, float* dr, float* dgamma, float* dbeta, const float* dy, const float* y,
                       const float* x, const float* mean, const float* invstd, const float* gamma, const BnDims& d,
                       bool batch_stats) {
-  const int64_t C = d.channels, M = d.count();
-  if (M == 0) return;
-  auto coeffs = [&](int64_t c, double s1, double s2, float& k, float& a, float& b) {
-    if (dgamma) dgamma[c] += static_cast<float>(s2);
-    if (dbeta) dbeta[c] += static_cast<float>(s1);
-    k = (gamma ? gamma[c] : 1.0f) * invstd[c];
-    a = batch_stats ? static_cast<float>(s1 / M) : 0.0f;
-    b = batch_stats ? static_cast<float>(s2 / M) : 0.0f;
-  };
-  if (d.inner == 1) {  // rows [N, C]: per-channel sums in double, then the update
-    Arena& arena = thread_arena();
-    Arena::Scope scope(arena);
-    double* s = arena.alloc<double>(static_cast<size_t>(2 * C));
-    float* kab = arena.alloc<float>(static_cast<size_t>(3 * C));
-    std::fill(s, s + 2 * C, 0.0);
-    for (int64_t row = 0; row < d.outer; ++row)
-      for (int64_t c = 0; c < C; ++c) {
-        const int64_t i = row * C + c;
-        const double g = y[i] > 0.0f ? dy[i] : 0.0f;
-        s[c] += g;
-        s[C + c] += g * ((static_cast<double>(x[i]) - mean[c]) * invstd[c]);
-      }
-    for (int64_t c = 0; c < C; ++c) coeffs(c, s[c], s[C + c], kab[c], kab[C + c], kab[2 * C + c]);
-    for (int64_t row = 0; row < d.outer; ++row)
-      for (int64_t c = 0; c < C; ++c) {
-        const int64_t i = row * C + c;
-        grad_apply(dx ? dx + i : nullptr, dr ? dr + i : nullptr, dy + i, y + i, x + i, 1, mean[c], invstd[c], kab[c],
-                   kab[C + c], kab[2 * C + c]);
-      }
-    return;
-  }
-  const bool need_dx = dx || dr;
-  if (d.outer == 1) {  // one plane per channel: sums then update, in cache
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
-    for (int64_t c = 0; c < C; ++c) {
-      const int64_t o = c * d.inner;
-      double s1 = 0.0, s2 = 0.0;
-      grad_sums(s1, s2, dy + o, y + o, x + o, d.inner, mean[c], invstd[c]);
-      float k, a, b;
-      coeffs(c, s1, s2, k, a, b);
-      if (need_dx)
-        grad_apply(dx ? dx + o : nullptr, dr ? dr + o : nullptr, dy + o, y + o, x + o, d.inner, mean[c], invstd[c], k,
-                   a, b);
-    }
-    return;
-  }
-  const int64_t planes = d.outer * C;
-  Arena& arena = thread_arena();
-  Arena::Scope scope(arena);
-  double* part = arena.alloc<double>(static_cast<size_t>(2 * planes));
-  float* kab = arena.alloc<float>(static_cast<size_t>(3 * C));
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
-  for (int64_t pl = 0; pl < planes; ++pl) {
-    const int64_t c = pl % C, o = pl * d.inner;
-    double s1 = 0.0, s2 = 0.0;
-    grad_sums(s1, s2, dy + o, y + o, x + o, d.inner, mean[c], invstd[c]);
-    part[2 * pl] = s1, part[2 * pl + 1] = s2;
-  }
-  for (int64_t c = 0; c < C; ++c) {
-    double s1 = 0.0, s2 = 0.0;
-    for (int64_t n = 0; n < d.outer; ++n) s1 += part[2 * (n * C + c)], s2 += part[2 * (n * C + c) + 1];
-    coeffs(c, s1, s2, kab[c], kab[C + c], kab[2 * C + c]);
-  }
-  if (!need_dx) return;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
-  for (int64_t pl = 0; pl < planes; ++pl) {
-    const int64_t c = pl % C, o = pl * d.inner;
-    grad_apply(dx ? dx + o : nullptr, dr ? dr + o : nullptr, dy + o, y + o, x + o, d.inner, mean[c], invstd[c], kab[c],
-               kab[C + c], kab[2 * C + c]);
+  backward_impl<false>(dx, dr, dgamma, dbeta, dy, y, x, mean, invstd, gamma, nullptr, nullptr, d, batch_stats);
+}
+
+void bn_relu_backward_recompute(float* dx, float* dgamma, float* dbeta, const float* dy, const float* x,
+                                const float* mean, const float* invstd, const float* gamma, const float* scale,
+                                const float* shift, const BnDims& d, bool batch_stats) {
+  backward_impl<true>(dx, nullptr, dgamma, dbeta, dy, nullptr, x, mean, invstd, gamma, scale, shift, d, batch_stats);
+}
+
+void bn_relu_scale_shift(float* scale, float* shift, const float* mean, const float* invstd, const float* gamma,
+                         const float* beta, int64_t channels) {
+  for (int64_t c = 0; c < channels; ++c) {
+    scale[c] = scale_of(invstd, gamma, c);
+    shift[c] = shift_of(mean, beta, scale[c], c);
   }
 }
 

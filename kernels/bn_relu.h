@@ -32,6 +32,17 @@ void bn_relu_backward(float* dx, float* dr, float* dgamma, float* dbeta, const f
                       const float* x, const float* mean, const float* invstd, const float* gamma, const BnDims& d,
                       bool batch_stats);
 
+// The per-channel scale = gamma * invstd and shift = beta - mean * scale of the apply pass
+// (y = max(x * scale + shift, 0)): a consumer that folds the BN + ReLU into its input reads x
+// with these (kernels/conv2d.h ConvInputPreop) and the output is never stored.
+void bn_relu_scale_shift(float* scale, float* shift, const float* mean, const float* invstd, const float* gamma,
+                         const float* beta, int64_t channels);
+// bn_relu_backward (no residual) for such an unstored output: the mask y > 0 is recomputed
+// as x * scale + shift > 0, the same float operations that made y.
+void bn_relu_backward_recompute(float* dx, float* dgamma, float* dbeta, const float* dy, const float* x,
+                                const float* mean, const float* invstd, const float* gamma, const float* scale,
+                                const float* shift, const BnDims& d, bool batch_stats);
+
 // Plain double-precision references.
 void bn_relu_forward_reference(float* y, const float* x, const float* r, const float* mean, const float* invstd,
                                const float* gamma, const float* beta, const BnDims& d);

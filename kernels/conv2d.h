@@ -28,6 +28,13 @@ struct Conv2dShape {
   double flops() const { return 2.0 * N * Co * Ho() * Wo() * Ci * Kh * Kw; }  // multiply-adds x 2
   std::string str() const;  // "x[1,64,151,240] w[64,64,3,3] stride 1x1 pad 1x1"
 };
+// An input pre-op: channels c >= first read as max(x * scale[c - first] + shift[c - first], 0)
+// (scale null: none). Used by the concatenated-input convs (kernels/conv2d_cat.h).
+struct ConvInputPreop {
+  const float* scale = nullptr;
+  const float* shift = nullptr;
+  int64_t first = 0;
+};
 // Throws comac::Error naming the shape when a size or stride is not positive, a padding is
 // negative, or the output would be empty (kernel larger than the padded input).
 void conv2d_check(const Conv2dShape& s);

@@ -174,14 +174,26 @@ struct Geometry {
 // The channel planes of an NCHW tensor given whole (b null) or as two tensors stacked along
 // the channels, [a (ca channels); b]: the decoder's concat(skip, up) without the copy. A null
 // part of an output is skipped.
+// A channel's input pre-op: values read as max(x * scale + shift, 0) (a batch norm + ReLU
+// folded into the conv that consumes it), or as they are.
+struct ChannelPreop {
+  bool on = false;
+  float scale = 1.0f, shift = 0.0f;
+  float operator()(float x) const { return on ? std::max(x * scale + shift, 0.0f) : x; }
+};
 template <class T>
 struct Planes {
   T* a;
   T* b;
   int64_t ca, cb, HW;
+  ConvInputPreop pre = {};  // applies to the channels [pre.first, ca + cb)
   T* at(int64_t n, int64_t c) const {
     if (c < ca) return a ? a + (n * ca + c) * HW : nullptr;
     return b ? b + (n * cb + c - ca) * HW : nullptr;
+  }
+  ChannelPreop preop(int64_t c) const {
+    if (!pre.scale || c < pre.first) return {};
+    return {true, pre.scale[c - pre.first], pre.shift[c - pre.first]};
   }
 };
 template <class T>
@@ -239,7 +251,7 @@ void filter_transform(float* U, const float* w, int64_t count, bool rotated) {
 // along the rows into V. Scratch: (A*A + A) * nt floats.
 template <int M>
 void input_transform_segment(float* V, int64_t plane_stride, const float* x_c, const Geometry& g, int64_t th,
-                             int64_t tw0, int64_t tw1, float* scratch) {
+                             int64_t tw0, int64_t tw1, float* scratch, const ChannelPreop& pre = {}) {
   constexpr int A = Tf<M>::A;
   const int64_t nt = tw1 - tw0;
   float* R = scratch;  // R[i][b][k]: patch row i transformed along its columns
@@ -259,19 +271,29 @@ void input_transform_segment(float* V, int64_t plane_stride, const float* x_c, c
       Tf<M>::input1(o, d);
       for (int j = 0; j < A; ++j) Ri[j * nt + k] = o[j];
     };
+    if (pre.on) {
+      const float ps = pre.scale, pt = pre.shift;
 #pragma omp simd
-    for (int64_t k = klo; k < khi; ++k) {
-      float d[A];
-      for (int j = 0; j < A; ++j) d[j] = xr[k * M + j];
-      tile(k, d);
+      for (int64_t k = klo; k < khi; ++k) {
+        float d[A];
+        for (int j = 0; j < A; ++j) d[j] = std::max(xr[k * M + j] * ps + pt, 0.0f);
+        tile(k, d);
+      }
+    } else {
+#pragma omp simd
+      for (int64_t k = klo; k < khi; ++k) {
+        float d[A];
+        for (int j = 0; j < A; ++j) d[j] = xr[k * M + j];
+        tile(k, d);
+      }
     }
-    for (int64_t k = 0; k < nt; ++k) {  // the edge tiles, checked
+    for (int64_t k = 0; k < nt; ++k) {  // the edge tiles, checked (padding is zero after the pre-op)
       if (k == klo) k = khi;
       if (k >= nt) break;
       float d[A];
       for (int j = 0; j < A; ++j) {
         const int64_t c = (tw0 + k) * M - 1 + j;
-        d[j] = c >= 0 && c < g.W ? xr[k * M + j] : 0.0f;
+        d[j] = c >= 0 && c < g.W ? pre(xr[k * M + j]) : 0.0f;
       }
       tile(k, d);
     }
@@ -448,7 +470,8 @@ void winograd_weight_grad_run(float* dw, const float* dy, const Planes<const flo
       float* scratch = ta.alloc<float>(static_cast<size_t>(scratch_floats));
       for (int64_t ci = 0; ci < s.Ci; ++ci)
         for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
-          input_transform_segment<M>(V + ci * nt + k0, s.Ci * nt, x.at(n, ci), g, th, tw0, tw1, scratch);
+          input_transform_segment<M>(V + ci * nt + k0, s.Ci * nt, x.at(n, ci), g, th, tw0, tw1, scratch,
+                                     x.preop(ci));
         });
       for (int64_t co = 0; co < nco; ++co)
         for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
@@ -490,8 +513,8 @@ void winograd_run(const Planes<float>& y, const Planes<const float>& x, const fl
     float* scratch = ta.alloc<float>(static_cast<size_t>(scratch_floats));
     for (int64_t ci = 0; ci < g.cin; ++ci)
       for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
-        input_transform_segment<M>(V + ci * nt + k0, g.cin * nt, x.at(n, ci), g, th, tw0, tw1,
-                                   scratch);
+        input_transform_segment<M>(V + ci * nt + k0, g.cin * nt, x.at(n, ci), g, th, tw0, tw1, scratch,
+                                   x.preop(ci));
       });
     for (int k = 0; k < AA; ++k)
       if (rotated)  // U[k] is [cin, cout]
@@ -569,9 +592,11 @@ void backward_weight(float* dw, float* db, const float* dy, const Planes<const f
   else winograd_weight_grad_run<2>(dw, dy, x, s);
   if (db) add_channel_sums(db, dy, s.N, s.Co, s.H * s.W);
 }
-void check_split(const Conv2dShape& s, int64_t ca, const char* where) {
-  COMAC_CHECK(ca >= 1 && ca < s.Ci, where, ": the first input's ", ca, " channels must split the ", s.Ci,
+void check_split(const Conv2dShape& s, int64_t ca, const ConvInputPreop& pre, const char* where) {
+  COMAC_CHECK(ca >= 0 && ca < s.Ci, where, ": the first input's ", ca, " channels must split the ", s.Ci,
               " input channels of ", s.str());
+  COMAC_CHECK(!pre.scale || (pre.shift && pre.first >= 0 && pre.first < s.Ci), where, ": input pre-op from channel ",
+              pre.first, " of ", s.Ci, " (scale and shift both given)");
 }
 }  // namespace
 
@@ -594,25 +619,25 @@ void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, con
 }
 
 void winograd_conv3x3_forward_cat(float* y, const float* xa, const float* xb, int64_t ca, const float* w,
-                                  const float* b, const Conv2dShape& s, int tile_m) {
+                                  const float* b, const Conv2dShape& s, int tile_m, const ConvInputPreop& pre) {
   check_winograd(s, tile_m, "winograd_conv3x3_forward_cat");
-  check_split(s, ca, "winograd_conv3x3_forward_cat");
+  check_split(s, ca, pre, "winograd_conv3x3_forward_cat");
   const int64_t HW = s.H * s.W;
-  forward(whole(y, s.Co, HW), {xa, xb, ca, s.Ci - ca, HW}, w, b, s, tile_m);
+  forward(whole(y, s.Co, HW), {xa, xb, ca, s.Ci - ca, HW, pre}, w, b, s, tile_m);
 }
 
 void winograd_conv3x3_backward_input_cat(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
                                          const Conv2dShape& s, int tile_m) {
   check_winograd(s, tile_m, "winograd_conv3x3_backward_input_cat");
-  check_split(s, ca, "winograd_conv3x3_backward_input_cat");
+  check_split(s, ca, {}, "winograd_conv3x3_backward_input_cat");
   backward_input({dxa, dxb, ca, s.Ci - ca, s.H * s.W}, dy, w, s, tile_m);
 }
 
 void winograd_conv3x3_backward_weight_cat(float* dw, float* db, const float* dy, const float* xa, const float* xb,
-                                          int64_t ca, const Conv2dShape& s, int tile_m) {
+                                          int64_t ca, const Conv2dShape& s, int tile_m, const ConvInputPreop& pre) {
   check_winograd(s, tile_m, "winograd_conv3x3_backward_weight_cat");
-  check_split(s, ca, "winograd_conv3x3_backward_weight_cat");
-  backward_weight(dw, db, dy, {xa, xb, ca, s.Ci - ca, s.H * s.W}, s, tile_m);
+  check_split(s, ca, pre, "winograd_conv3x3_backward_weight_cat");
+  backward_weight(dw, db, dy, {xa, xb, ca, s.Ci - ca, s.H * s.W, pre}, s, tile_m);
 }
 
 }  // namespace comac::kernels

@@ -40,14 +40,19 @@ void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, con
                                       int tile_m = 4);
 
 // The same three with the input given as two tensors stacked along the channels, x = [xa; xb]
-// (xa [N, ca, H, W], xb [N, Ci - ca, H, W], 1 <= ca < Ci): a decoder's conv of
-// concat(skip, up) without building the concatenation. dxa or dxb may be null (not needed).
+// (xa [N, ca, H, W], xb [N, Ci - ca, H, W], 0 <= ca < Ci; xa unused when ca = 0): a decoder's
+// conv of concat(skip, up) without building the concatenation. dxa or dxb may be null (not
+// needed). With a pre-op, channels c >= pre.first are read as max(x * scale + shift, 0) (a
+// batch norm + ReLU folded into its consumer: its output is never stored); the input gradient
+// is then the gradient with respect to those pre-op outputs.
 void winograd_conv3x3_forward_cat(float* y, const float* xa, const float* xb, int64_t ca, const float* w,
-                                  const float* b, const Conv2dShape& s, int tile_m = 4);
+                                  const float* b, const Conv2dShape& s, int tile_m = 4,
+                                  const ConvInputPreop& pre = {});
 void winograd_conv3x3_backward_input_cat(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
                                          const Conv2dShape& s, int tile_m = 4);
 void winograd_conv3x3_backward_weight_cat(float* dw, float* db, const float* dy, const float* xa, const float* xb,
-                                          int64_t ca, const Conv2dShape& s, int tile_m = 4);
+                                          int64_t ca, const Conv2dShape& s, int tile_m = 4,
+                                          const ConvInputPreop& pre = {});
 
 // The blocking (exposed so that tests sweep sizes around its edges).
 struct WinogradTiling {

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "autograd/ops/conv.h"
+#include "autograd/ops/conv_bn_relu.h"
 
 namespace comac::ag {
 
@@ -33,6 +34,11 @@ Conv2d::Conv2d(int64_t ci, int64_t co, int64_t k, int64_t stride_, int64_t pad_,
 Var Conv2d::forward(const Var& x) { return conv2d(x, weight.var(), bias.defined() ? bias.var() : Var(), stride, pad); }
 Var Conv2d::forward_concat(const Var& a, const Var& b) {
   return conv2d_concat(a, b, weight.var(), bias.defined() ? bias.var() : Var(), stride, pad);
+}
+Var Conv2d::forward_bn_relu_input(BatchNorm& bn, const Var& x, const Var& skip) {
+  return conv2d_bn_relu_input(skip, x, bn.gamma.var(), bn.beta.var(), bn.running_mean, bn.running_var,
+                              {.mode = bn.norm_mode(), .momentum = bn.momentum, .eps = bn.eps}, weight.var(),
+                              bias.defined() ? bias.var() : Var(), stride, pad);
 }
 
 ConvTranspose2d::ConvTranspose2d(int64_t ci, int64_t co, bool has_bias, Rng& rng) {

@@ -3,6 +3,7 @@
 // +-1/sqrt(fan_in), where fan_in = weight.size(1) * kh * kw (Ci*k*k for Conv2d; Co*4 for
 // ConvTranspose2d, whose weight is [Ci, Co, 2, 2], as in PyTorch).
 #pragma once
+#include "autograd/nn/batch_norm.h"
 #include "autograd/nn/module.h"
 #include "tensor/random.h"
 
@@ -14,6 +15,9 @@ class Conv2d : public Module {
   Var forward(const Var& x);  // [N, ci, H, W] -> [N, co, Ho, Wo]
   // forward(concat(a, b)) without building the concatenation (a, b: [N, ca + cb = ci, H, W]).
   Var forward_concat(const Var& a, const Var& b);
+  // forward(concat(skip, relu(bn(x)))) (skip optional) without storing relu(bn(x))
+  // (autograd/ops/conv_bn_relu.h); bn's mode and running statistics as bn.forward.
+  Var forward_bn_relu_input(BatchNorm& bn, const Var& x, const Var& skip = Var());
   Parameter weight, bias;     // [co, ci, k, k], [co] (undefined without bias)
   int64_t stride, pad;
 };

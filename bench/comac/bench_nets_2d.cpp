@@ -11,7 +11,7 @@
 // the system per timed iteration: 0 in a warm loop).
 //
 // Peak RSS is a process-wide figure and the pool keeps its blocks, so run one benchmark per
-// process for memory numbers (bench/comac/run_nets_2d.sh does).
+// process for memory numbers (bench/comac/run_nets_2d.py does, waiting for idle CPUs).
 //
 // BM_UNet2D_Profile runs the training step under the op profiler and exports per op family the
 // forward and backward milliseconds per step as counters (and prints the table to stderr).

@@ -37,10 +37,10 @@ BasicBlock::BasicBlock(int64_t ci, int64_t co, int64_t stride, Rng& rng)
 }
 
 ag::Var BasicBlock::forward(const ag::Var& x) {
-  // Fused BN + ReLU and BN + add + ReLU: no tensor for the BN outputs or the sum.
-  ag::Var y = bn1_.forward_relu(conv1_.forward(x));
+  // bn1 + ReLU folded into conv2's input (never stored), bn2 + add + ReLU fused: of the
+  // block's intermediates only the two conv outputs are kept for backward.
   ag::Var id = down_conv_ ? down_bn_->forward(down_conv_->forward(x)) : x;
-  return bn2_.forward_relu(conv2_.forward(y), id);
+  return bn2_.forward_relu(conv2_.forward_bn_relu_input(bn1_, conv1_.forward(x)), id);
 }
 
 UNetResNet::UNetResNet(const UNetResNetConfig& cfg, Rng& rng)
@@ -97,8 +97,9 @@ ag::Var UNetResNet::forward(const Tensor& image) {
   }
   for (int s = 3; s >= 0; --s) {
     DecoderStage& d = dec_[s];
-    ag::Var up = d.up_bn->forward_relu(d.up->forward(x));
-    x = d.conv->forward_concat(e[s], up);  // conv(concat(skip, up)), the concatenation never built
+    // conv(concat(skip, relu(bn(up(x))))): neither the concatenation nor the BN + ReLU of the
+    // transposed conv is ever stored.
+    x = d.conv->forward_bn_relu_input(*d.up_bn, d.up->forward(x), e[s]);
     if (d.conv_bn) x = d.conv_bn->forward_relu(x);
   }
   return x;

@@ -91,6 +91,29 @@ TEST(BnRelu, ForwardAndBackwardMatchReference) {
     }
 }
 
+// The backward that recomputes the mask from x gives the bits of the one that read the stored y.
+TEST(BnRelu, RecomputedMaskBackwardEqualsStoredOutputBackward) {
+  Rng rng(4);
+  for (const Case& c : kCases)
+    for (bool batch_stats : {true, false}) {
+      Data t = make(c, rng, 0.0f);
+      const BnDims d = dims(c);
+      Tensor y = Tensor::empty(t.x.shape()), sc = Tensor::empty({c.C}), sh = Tensor::empty({c.C});
+      bn_relu_forward_batch(y.data(), t.mean.data(), t.var.data(), t.invstd.data(), t.x.data(), nullptr,
+                            t.gamma.data(), t.beta.data(), 1e-5f, d);
+      bn_relu_scale_shift(sc.data(), sh.data(), t.mean.data(), t.invstd.data(), t.gamma.data(), t.beta.data(), c.C);
+      Tensor dx = Tensor::zeros(t.x.shape()), dg = Tensor::zeros({c.C}), db = Tensor::zeros({c.C});
+      Tensor dx2 = dx.clone(), dg2 = dg.clone(), db2 = db.clone();
+      bn_relu_backward(dx.data(), nullptr, dg.data(), db.data(), t.dy.data(), y.data(), t.x.data(), t.mean.data(),
+                       t.invstd.data(), t.gamma.data(), d, batch_stats);
+      bn_relu_backward_recompute(dx2.data(), dg2.data(), db2.data(), t.dy.data(), t.x.data(), t.mean.data(),
+                                 t.invstd.data(), t.gamma.data(), sc.data(), sh.data(), d, batch_stats);
+      EXPECT_TRUE(test::bitwise_equal(dx, dx2)) << c.outer << "x" << c.C << "x" << c.inner;
+      EXPECT_TRUE(test::bitwise_equal(dg, dg2));
+      EXPECT_TRUE(test::bitwise_equal(db, db2));
+    }
+}
+
 TEST(BnRelu, BitIdenticalAtOneAndTwoThreads) {
   Rng rng(3);
   for (const Case& c : {Case{1, 6, 3000}, Case{3, 5, 700}}) {

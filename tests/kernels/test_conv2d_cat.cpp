@@ -3,7 +3,9 @@
 // input-gradient parts (accumulating; either may be null) and the weight and bias gradients.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "kernels/concat.h"
 #include "kernels/conv2d.h"
@@ -73,10 +75,45 @@ TEST(Conv2dCat, MatchesReferenceOfTheConcatenation) {
   }
 }
 
+// With an input pre-op on the second part (a BN + ReLU folded in): against the reference conv
+// of [xa; max(xb * scale + shift, 0)], and with no first part (ca = 0).
+TEST(Conv2dCat, PreopMatchesReferenceOfTheActivatedConcatenation) {
+  Rng rng(2);
+  for (int64_t ca : {int64_t{0}, int64_t{16}})
+    for (auto [h, w] : {std::pair<int64_t, int64_t>{40, 37}, {9, 11}}) {  // Winograd, im2col
+      const int64_t cb = 24, co = 20, Ci = ca + cb, HW = h * w;
+      const Conv2dShape s{.N = 1, .Ci = Ci, .H = h, .W = w, .Co = co, .Kh = 3, .Kw = 3, .pad_h = 1, .pad_w = 1};
+      Tensor xa = test::random_tensor({1, std::max<int64_t>(ca, 1), h, w}, rng), xb = test::random_tensor({1, cb, h, w}, rng);
+      Tensor sc = test::random_tensor({cb}, rng, 0.5f, 2.0f), sh = test::random_tensor({cb}, rng, -0.5f, 0.5f);
+      Tensor x = Tensor::empty({1, Ci, h, w});
+      for (int64_t c = 0; c < Ci; ++c)
+        for (int64_t i = 0; i < HW; ++i)
+          x[c * HW + i] = c < ca ? xa[c * HW + i] : std::max(xb[(c - ca) * HW + i] * sc[c - ca] + sh[c - ca], 0.0f);
+      const ConvInputPreop pre{sc.data(), sh.data(), ca};
+      Tensor wt = test::random_tensor({co, Ci, 3, 3}, rng), b = test::random_tensor({co}, rng);
+      Tensor y = Tensor::empty({1, co, h, w}), yr = y.clone();
+      conv2d_forward_cat(y.data(), xa.data(), xb.data(), ca, wt.data(), b.data(), s, pre);
+      conv2d_forward_reference(yr.data(), x.data(), wt.data(), b.data(), s);
+      const double tol = conv2d_uses_winograd(s) ? 4e-5 : 1e-6;
+      const std::string where = s.str() + " ca " + std::to_string(ca);
+      EXPECT_LE(rel_to_max(y, yr), tol) << where;
+      Tensor dy = test::random_tensor(y.shape(), rng);
+      Tensor dw = Tensor::zeros(wt.shape()), dwr = dw.clone();
+      conv2d_backward_weight_cat(dw.data(), nullptr, dy.data(), xa.data(), xb.data(), ca, s, pre);
+      conv2d_backward_weight_reference(dwr.data(), nullptr, dy.data(), x.data(), s);
+      EXPECT_LE(rel_to_max(dw, dwr), tol) << where;
+    }
+}
+
 TEST(Conv2dCat, SplitMustLeaveBothPartsChannels) {
   Tensor buf = Tensor::zeros({4096});
   const Conv2dShape s{.N = 1, .Ci = 4, .H = 5, .W = 5, .Co = 2, .Kh = 3, .Kw = 3, .pad_h = 1, .pad_w = 1};
   const std::string e =
       test::error_text([&] { conv2d_forward_cat(buf.data(), buf.data(), buf.data(), 4, buf.data(), nullptr, s); });
   EXPECT_NE(e.find("4 channels must split the 4 input channels"), std::string::npos) << e;
+  Tensor sc = Tensor::full({4}, 1.0f);
+  const std::string e2 = test::error_text([&] {
+    conv2d_forward_cat(buf.data(), buf.data(), buf.data(), 2, buf.data(), nullptr, s, {sc.data(), nullptr, 2});
+  });
+  EXPECT_NE(e2.find("scale and shift both given"), std::string::npos) << e2;
 }
