@@ -95,7 +95,13 @@ void grad_sums(double& s1, double& s2, const float* dy, const float* y, const fl
 template <bool kFromX>
 void grad_apply(float* dx, float* dr, const float* dy, const float* y, const float* x, int64_t n, float mean,
                 float invstd, float k, float a, float b, float ps, float pt) {
-  if (dx) {
+  if (dx == dy) {  // in place: dy's buffer becomes dx (overwritten, not accumulated)
+#pragma omp simd
+    for (int64_t i = 0; i < n; ++i) {
+      const float g = positive<kFromX>(y, x, i, ps, pt) ? dy[i] : 0.0f;
+      dx[i] = k * (g - a - (x[i] - mean) * invstd * b);
+    }
+  } else if (dx) {
 #pragma omp simd
     for (int64_t i = 0; i < n; ++i) {
       const float g = positive<kFromX>(y, x, i, ps, pt) ? dy[i] : 0.0f;

@@ -38,7 +38,8 @@ void bn_relu_backward(float* dx, float* dr, float* dgamma, float* dbeta, const f
 void bn_relu_scale_shift(float* scale, float* shift, const float* mean, const float* invstd, const float* gamma,
                          const float* beta, int64_t channels);
 // bn_relu_backward (no residual) for such an unstored output: the mask y > 0 is recomputed
-// as x * scale + shift > 0, the same float operations that made y.
+// as x * scale + shift > 0, the same float operations that made y. dx may be dy itself: the
+// gradient then overwrites dy in place (a caller that owns dy saves a buffer).
 void bn_relu_backward_recompute(float* dx, float* dgamma, float* dbeta, const float* dy, const float* x,
                                 const float* mean, const float* invstd, const float* gamma, const float* scale,
                                 const float* shift, const BnDims& d, bool batch_stats);

@@ -74,13 +74,18 @@ Var conv2d_bn_relu_input(const Var& skip, const Var& x, const Var& gamma, const 
         const bool need_x = x.requires_grad() || gamma.requires_grad() || beta.requires_grad();
         float* dskip = grad_or_null(skip);
         if (!need_x && !dskip) return;
-        // The gradient with respect to relu(batch_norm(x)), then through the batch norm.
+        // The gradient with respect to relu(batch_norm(x)), then through the batch norm. When x
+        // has no gradient yet (its only consumer is this op), that buffer becomes x's gradient in
+        // place: one full-size buffer fewer at the training step's peak.
         Tensor da = need_x ? Tensor::zeros(x.shape()) : Tensor();
         k::conv2d_backward_input_cat(dskip, need_x ? da.data() : nullptr, ca, dy, w.value().data(), s);
-        if (need_x)
-          k::bn_relu_backward_recompute(grad_or_null(x), grad_or_null(gamma), grad_or_null(beta), da.data(),
-                                        x.value().data(), mean.data(), invstd.data(), data_or_null(gamma),
+        if (need_x) {
+          const bool in_place = x.requires_grad() && !x.grad().defined();
+          k::bn_relu_backward_recompute(in_place ? da.data() : grad_or_null(x), grad_or_null(gamma), grad_or_null(beta),
+                                        da.data(), x.value().data(), mean.data(), invstd.data(), data_or_null(gamma),
                                         scale.data(), shift.data(), d, batch_stats);
+          if (in_place) x.grad() = da;
+        }
       });
 }
 

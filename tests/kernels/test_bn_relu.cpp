@@ -111,6 +111,11 @@ TEST(BnRelu, RecomputedMaskBackwardEqualsStoredOutputBackward) {
       EXPECT_TRUE(test::bitwise_equal(dx, dx2)) << c.outer << "x" << c.C << "x" << c.inner;
       EXPECT_TRUE(test::bitwise_equal(dg, dg2));
       EXPECT_TRUE(test::bitwise_equal(db, db2));
+      Tensor inplace = t.dy.clone(), dg3 = Tensor::zeros({c.C}), db3 = Tensor::zeros({c.C});  // dx = dy: overwritten
+      bn_relu_backward_recompute(inplace.data(), dg3.data(), db3.data(), inplace.data(), t.x.data(), t.mean.data(),
+                                 t.invstd.data(), t.gamma.data(), sc.data(), sh.data(), d, batch_stats);
+      EXPECT_TRUE(test::bitwise_equal(inplace, dx)) << "in place " << c.outer << "x" << c.C << "x" << c.inner;
+      EXPECT_TRUE(test::bitwise_equal(dg3, dg));
     }
 }
 
