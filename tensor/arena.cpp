@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "tensor/error.h"
+#include "tensor/threads.h"
 
 namespace comac {
 
@@ -66,6 +67,13 @@ size_t Arena::capacity() const {
   size_t n = 0;
   for (auto& c : chunks_) n += c.size;
   return n;
+}
+
+void reset_thread_arenas() {
+  thread_arena().reset();
+  const int n = num_threads();
+#pragma omp parallel for num_threads(n) schedule(static, 1)
+  for (int t = 0; t < n; ++t) thread_arena().reset();
 }
 
 Arena& thread_arena() {

@@ -65,5 +65,9 @@ class Arena {
 
 // The arena of the calling thread: scratch for kernels that run inside a frame.
 Arena& thread_arena();
+// Resets the arena of the calling thread and of each thread of comac's OpenMP team (call it
+// between frames, outside any kernel and any Arena::Scope): an arena that grew by doubling its
+// chunks during the first frames becomes one chunk of its high water.
+void reset_thread_arenas();
 
 }  // namespace comac

@@ -8,7 +8,8 @@
 // (VmHWM of the process, reset before the benchmark by /proc/self/clear_refs), pool_peak_MB
 // (StoragePool high water over the benchmark, cached blocks included), pool_live_peak_MB (high
 // water of the bytes in live tensors; the difference is size-class fragmentation), pool_os_allocs (StoragePool blocks taken from
-// the system per timed iteration: 0 in a warm loop).
+// the system per timed iteration: 0 in a warm loop), arena_MB (the thread arenas' capacity) and
+// arena_os_allocs (arena chunks taken from the system per timed iteration: 0 in a warm loop).
 //
 // Peak RSS is a process-wide figure and the pool keeps its blocks, so run one benchmark per
 // process for memory numbers (bench/comac/run_nets_2d.py does, waiting for idle CPUs).
@@ -31,6 +32,7 @@
 #include "autograd/profile.h"
 #include "autograd/tape.h"
 #include "comac/models/unet_resnet.h"
+#include "tensor/arena.h"
 #include "tensor/random.h"
 #include "tensor/storage.h"
 #include "tensor/threads.h"
@@ -75,6 +77,19 @@ double forward_flops(const models::UNetResNetConfig& c, int64_t H, int64_t W) {
     f += conv(2 * skip[s], skip[s], 3, oh, ow);
   }
   return f;
+}
+
+// Sum over the thread arenas of their capacity (kernel scratch, kept like the pool's blocks)
+// or of the chunks they took from the system.
+double arena_sum(bool capacity) {
+  auto one = [capacity] {
+    return static_cast<double>(capacity ? thread_arena().capacity() : thread_arena().system_allocations());
+  };
+  double total = one();
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static, 1) reduction(+ : total)
+  for (int t = 0; t < comac::num_threads(); ++t)
+    if (t > 0) total += one();  // team thread 0 is the calling thread, counted above
+  return total;
 }
 
 double vm_hwm_mb() {
@@ -134,9 +149,19 @@ void run(benchmark::State& state, bool train) {
   set_num_threads(static_cast<int>(state.range(1)));
   reset_memory_marks();
   Bench b(c);
-  for (int i = 0; i < 2; ++i) train ? b.step() : b.forward();  // warm: pool, arenas, Adam moments (two passes: the second settles the pool's free lists)
+  // Warm: pool, arenas, Adam moments (two passes: the second settles the pool's free lists).
+  // Between frames the thread arenas are reset, as a frame loop does: the chunks they grew in
+  // the first frame become one chunk of their high water.
+  for (int i = 0; i < 2; ++i) {
+    train ? b.step() : b.forward();
+    reset_thread_arenas();
+  }
   const uint64_t os0 = StoragePool::global().stats().os_allocations;
-  for (auto _ : state) train ? b.step() : b.forward();
+  const double arena0 = arena_sum(false);
+  for (auto _ : state) {
+    train ? b.step() : b.forward();
+    reset_thread_arenas();
+  }
   const PoolStats ps = StoragePool::global().stats();
   const double fl = forward_flops(c.cfg, c.h, c.w);
   state.SetLabel(c.name);
@@ -145,6 +170,8 @@ void run(benchmark::State& state, bool train) {
   state.counters["peak_rss_MB"] = vm_hwm_mb();
   state.counters["pool_peak_MB"] = static_cast<double>(ps.peak_bytes) / (1 << 20);
   state.counters["pool_live_peak_MB"] = static_cast<double>(ps.peak_in_use) / (1 << 20);
+  state.counters["arena_MB"] = arena_sum(true) / (1 << 20);
+  state.counters["arena_os_allocs"] = (arena_sum(false) - arena0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));
   state.counters["pool_os_allocs"] =
       static_cast<double>(ps.os_allocations - os0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));
   state.counters["threads"] = static_cast<double>(state.range(1));

@@ -26,5 +26,10 @@ uint64_t operator_new_calls();
 // packing buffers, OpenMP, everything). Linking this in replaces malloc for the test binary.
 uint64_t malloc_calls();
 bool malloc_counter_active();  // false under AddressSanitizer (no replacement, no counts)
+// Counts the calls made from one loaded shared library's own code apart (ignored_malloc_calls),
+// e.g. "libgomp", whose runtime allocates a team for every parallel region it enters with one
+// thread. Call before counting; false when no such library is loaded.
+bool malloc_counter_ignore_library(const char* name_fragment);
+uint64_t ignored_malloc_calls();
 
 }  // namespace comac::test
