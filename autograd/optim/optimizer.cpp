@@ -1,9 +1,11 @@
 #include "autograd/optim/optimizer.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "kernels/elementwise.h"
 #include "tensor/error.h"
+#include "tensor/threads.h"
 
 namespace comac::ag {
 
@@ -62,11 +64,24 @@ bool Adam::step() {
     const float* g = p->grad().data();
     float* m = m_[i].data();
     float* v = v_[i].data();
-    for (int64_t j = 0, n = p->value().numel(); j < n; ++j) {
-      float gj = g[j] + wd * w[j];
-      m[j] = b1 * m[j] + (1.0f - b1) * gj;
-      v[j] = b2 * v[j] + (1.0f - b2) * gj * gj;
-      w[j] -= step_size * m[j] / (std::sqrt(v[j]) * inv_sqrt_bc2 + eps);
+    // Elementwise, so the bits do not depend on how the elements are split over threads; large
+    // parameters over the team (memory-bound: about 2x on 2 cores), small ones inline.
+    auto update = [&](int64_t j0, int64_t j1) {
+      for (int64_t j = j0; j < j1; ++j) {
+        float gj = g[j] + wd * w[j];
+        m[j] = b1 * m[j] + (1.0f - b1) * gj;
+        v[j] = b2 * v[j] + (1.0f - b2) * gj * gj;
+        w[j] -= step_size * m[j] / (std::sqrt(v[j]) * inv_sqrt_bc2 + eps);
+      }
+    };
+    const int64_t n = p->value().numel();
+    constexpr int64_t kChunk = 1 << 16;
+    if (n < 2 * kChunk || num_threads() == 1) {
+      update(0, n);
+    } else {
+      const int64_t chunks = (n + kChunk - 1) / kChunk;
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+      for (int64_t c = 0; c < chunks; ++c) update(c * kChunk, std::min(n, (c + 1) * kChunk));
     }
   }
   return true;

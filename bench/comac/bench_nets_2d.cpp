@@ -19,6 +19,7 @@
 #include <benchmark/benchmark.h>
 #include <malloc.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -134,13 +135,19 @@ struct Bench {
     ag::Var f = net.forward(image);
     benchmark::DoNotOptimize(f.value().data());
   }
+  double adam_s = 0, zero_s = 0;  // optimizer time, accumulated (the profile reports it)
   void step() {
     net.set_training(true);
     ag::Var f = net.forward(image);
     ag::Var loss = ag::mean(head.forward(ag::gather_pixels(f, pixels)));
     ag::tape().backward(loss);
+    const auto t0 = std::chrono::steady_clock::now();
     adam->step();
+    const auto t1 = std::chrono::steady_clock::now();
     adam->zero_grad();
+    const auto t2 = std::chrono::steady_clock::now();
+    adam_s += std::chrono::duration<double>(t1 - t0).count();
+    zero_s += std::chrono::duration<double>(t2 - t1).count();
   }
 };
 
@@ -196,6 +203,7 @@ static void BM_UNet2D_Profile(benchmark::State& state) {
   b.step();
   b.step();
   ag::OpProfile prof;
+  b.adam_s = b.zero_s = 0;
   {
     ag::ProfileScope scope(prof);
     for (auto _ : state) {
@@ -219,6 +227,9 @@ static void BM_UNet2D_Profile(benchmark::State& state) {
     state.counters["bwd_ms_" + key] = 1e3 * o.backward_s / it;
   }
   std::fprintf(stderr, "%-18s %9.1f %9.1f\n", "total", 1e3 * tf / it, 1e3 * tb / it);
+  std::fprintf(stderr, "%-18s %9.1f\n%-18s %9.1f\n", "adam step", 1e3 * b.adam_s / it, "zero_grad", 1e3 * b.zero_s / it);
+  state.counters["adam_ms"] = 1e3 * b.adam_s / it;
+  state.counters["zero_grad_ms"] = 1e3 * b.zero_s / it;
   state.SetLabel(c.name);
 }
 BENCHMARK(BM_UNet2D_Profile)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {1, 2}})
