@@ -4,7 +4,8 @@
 // reset between frames as a frame loop does. Counted with the malloc interposer, so Eigen and
 // the C++ runtime are included; libgomp's own calls are counted apart and reported (it
 // allocates a small team record for each parallel region entered with one thread: every
-// region at 1 thread, those whose if-clause is false at 2), not asserted.
+// region at 1 thread, those whose if-clause is false at 2), not asserted. And the frame's
+// results are the same bits at 1 and 2 threads.
 #include <gtest/gtest.h>
 
 #include "autograd/nn/linear.h"
@@ -61,4 +62,29 @@ TEST(UNetResNetSteadyState, WarmFramesMakeNoMalloc) {
                    std::to_string((test::ignored_malloc_calls() - gomp) / 2));
     set_num_threads(prev);
   }
+}
+
+// The same frame at 1 and 2 threads gives the same bits: features, every parameter gradient.
+TEST(UNetResNetSteadyState, BitIdenticalAtOneAndTwoThreads) {
+  Rng rng(2);
+  models::UNetResNet net({{16, 32, 64, 128}, {1, 1, 1, 1}, 0.4f}, rng);
+  net.set_norm_mode(ag::NormMode::BatchStats);
+  net.set_training(false);  // no dropout draws: the two runs see the same network
+  Tensor image = test::random_tensor({1, 3, 64, 80}, rng, 0.0f, 1.0f);
+  auto run = [&](int threads) {
+    const int prev = num_threads();
+    set_num_threads(threads);
+    net.zero_grad();
+    ag::Var f = net.forward(image);
+    Tensor seed = Tensor::empty(f.shape());
+    for (int64_t i = 0; i < seed.numel(); ++i) seed[i] = static_cast<float>((i * 7919) % 13) - 6.0f;
+    ag::tape().backward(f, seed);
+    std::vector<Tensor> out{f.value().clone()};
+    for (ag::Parameter* p : net.parameters()) out.push_back(p->grad().clone());
+    set_num_threads(prev);
+    return out;
+  };
+  const std::vector<Tensor> one = run(1), two = run(2);
+  ASSERT_EQ(one.size(), two.size());
+  for (size_t i = 0; i < one.size(); ++i) EXPECT_TRUE(test::bitwise_equal(one[i], two[i])) << "output " << i;
 }
