@@ -28,6 +28,13 @@ struct Conv2dShape {
   double flops() const { return 2.0 * N * Co * Ho() * Wo() * Ci * Kh * Kw; }  // multiply-adds x 2
   std::string str() const;  // "x[1,64,151,240] w[64,64,3,3] stride 1x1 pad 1x1"
 };
+// An input pre-op: channels c >= first read as max(x * scale[c - first] + shift[c - first], 0)
+// (scale null: none). Used by the concatenated-input convs (kernels/conv2d_cat.h).
+struct ConvInputPreop {
+  const float* scale = nullptr;
+  const float* shift = nullptr;
+  int64_t first = 0;
+};
 // Throws comac::Error naming the shape when a size or stride is not positive, a padding is
 // negative, or the output would be empty (kernel larger than the padded input).
 void conv2d_check(const Conv2dShape& s);
@@ -38,6 +45,15 @@ void conv2d_forward(float* y, const float* x, const float* w, const float* b, co
 void conv2d_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s);
 // dw += dy (x) x, db += sum of dy over n, oh, ow (db may be null)
 void conv2d_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s);
+
+// True when the three kernels above run Winograd F(4x4, 3x3) (kernels/winograd.h) for this
+// shape: 3x3, stride 1, padding 1, at least 1024 output pixels, 16 channels each way.
+bool conv2d_uses_winograd(const Conv2dShape& s);
+
+// The im2col + GEMM paths (what the two above run for shapes where Winograd does not pay).
+void conv2d_forward_im2col(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s);
+void conv2d_backward_input_im2col(float* dx, const float* dy, const float* w, const Conv2dShape& s);
+void conv2d_backward_weight_im2col(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s);
 
 // Plain references: direct loops, double accumulation.
 void conv2d_forward_reference(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s);

@@ -54,6 +54,7 @@ void* StoragePool::allocate(size_t bytes, size_t* capacity) {
       free_[idx] = *static_cast<void**>(block);
       st_.bytes_cached -= cap;
       st_.bytes_in_use += cap;
+      if (st_.bytes_in_use > st_.peak_in_use) st_.peak_in_use = st_.bytes_in_use;
       st_.reuses++;
       *capacity = cap;
       return block;
@@ -83,6 +84,7 @@ void* StoragePool::allocate(size_t bytes, size_t* capacity) {
   st_.os_allocations++;
   size_t held = st_.bytes_in_use + st_.bytes_cached;
   if (held > st_.peak_bytes) st_.peak_bytes = held;
+  if (st_.bytes_in_use > st_.peak_in_use) st_.peak_in_use = st_.bytes_in_use;
   *capacity = cap;
   return block;
 }
@@ -119,6 +121,12 @@ void StoragePool::trim() {
     const size_t cap = i == 0 ? kMinBlock : (size_t{1} << (8 + (i - 1) / 4)) + ((i - 1) % 4 + 1) * (size_t{1} << (6 + (i - 1) / 4));
     for (void* b = free_[i]; b; b = *static_cast<void**>(b)) st_.bytes_cached += cap;
   }
+}
+
+void StoragePool::reset_peak() {
+  std::lock_guard<std::mutex> lock(mu_);
+  st_.peak_bytes = st_.bytes_in_use + st_.bytes_cached;
+  st_.peak_in_use = st_.bytes_in_use;
 }
 
 Storage* Storage::create(size_t bytes) {
