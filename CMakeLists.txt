@@ -7,6 +7,7 @@ set(COMAC_MARCH "" CACHE STRING "A -march for a target device when COMAC_NATIVE 
 option(COMAC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(COMAC_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(COMAC_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(COMAC_FUZZ "Build the libFuzzer targets in fuzz/ (clang; the libraries get -fsanitize=fuzzer-no-link,address,undefined)" OFF)
 set(COMAC_TEST_SCOPE "all" CACHE STRING "Which test suites to build: all, or kernels (tensor + kernels only)")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -45,10 +46,20 @@ find_package(PNG REQUIRED)
 
 # Flags every comac target shares (kept off the exported interface except the arch flag).
 add_library(comac_build_flags INTERFACE)
-target_compile_options(comac_build_flags INTERFACE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-restrict ${COMAC_ARCH_FLAGS})
-if(COMAC_SANITIZE)
-  target_compile_options(comac_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+target_compile_options(comac_build_flags INTERFACE -Wall -Wextra -Wno-unused-parameter ${COMAC_ARCH_FLAGS}
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+if(COMAC_SANITIZE OR COMAC_FUZZ)
+  # -fno-sanitize-recover: undefined behaviour aborts (fails the test or is a fuzz finding).
+  target_compile_options(comac_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined -g)
   target_link_options(comac_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+if(COMAC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "COMAC_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  # Coverage instrumentation for libFuzzer in every library; the fuzz targets link the runtime.
+  target_compile_options(comac_build_flags INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 target_compile_definitions(comac_build_flags INTERFACE COMAC_ARCH_NAME="${COMAC_ARCH_NAME}"
   COMAC_VERSION="${PROJECT_VERSION}")
@@ -70,6 +81,9 @@ endif()
 if(COMAC_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+if(COMAC_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # ---- install as a CMake package: find_package(comac) -> comac::comac --------

@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "tensor/error.h"
@@ -44,6 +45,7 @@ class Reader {
     pos_ += n;
   }
   size_t pos() const { return pos_; }
+  size_t left() const { return end_ - pos_; }
 
  private:
   void need(size_t n, const char* what) {
@@ -195,6 +197,11 @@ Checkpoint Checkpoint::load(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   COMAC_CHECK(f, "checkpoint ", path, ": cannot open (", std::strerror(errno), ")");
   std::string b((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  COMAC_CHECK(!f.bad(), "checkpoint ", path, ": read failed");
+  return parse(b, path);
+}
+
+Checkpoint Checkpoint::parse(const std::string& b, const std::string& path) {
   COMAC_CHECK(b.size() >= 32, "checkpoint ", path, ": ", b.size(), " bytes, too short to be a checkpoint");
   COMAC_CHECK(std::memcmp(b.data(), kMagic, 8) == 0, "checkpoint ", path, ": not a comac checkpoint (bad magic)");
   uint64_t stored;
@@ -214,9 +221,11 @@ Checkpoint Checkpoint::load(const std::string& path) {
     uint32_t kl = r.pod<uint32_t>("metadata key length");
     std::string k = r.bytes(kl, "metadata key");
     uint64_t vl = r.pod<uint64_t>("metadata value length");
+    COMAC_CHECK(!ck.meta_.count(k), "checkpoint ", path, ": metadata key '", k, "' appears twice");
     ck.meta_[k] = r.bytes(vl, "metadata value");
   }
   uint64_t n = r.pod<uint64_t>("tensor count");
+  std::set<std::string> seen;
   for (uint64_t i = 0; i < n; ++i) {
     uint32_t nl = r.pod<uint32_t>("tensor name length");
     std::string name = r.bytes(nl, "tensor name");
@@ -224,11 +233,22 @@ Checkpoint Checkpoint::load(const std::string& path) {
     uint8_t nd = r.pod<uint8_t>("ndim");
     COMAC_CHECK(dtype <= 1, "checkpoint ", path, ": tensor '", name, "' has unknown dtype ", int(dtype));
     COMAC_CHECK(nd <= Shape::kMaxDims, "checkpoint ", path, ": tensor '", name, "' has ", int(nd), " dimensions");
+    COMAC_CHECK(seen.insert(name).second, "checkpoint ", path, ": tensor '", name, "' appears twice");
+    // The data must fit in the bytes left: the product of the non-zero dimensions is checked
+    // dimension by dimension, so that no element count (nor any partial product a view takes)
+    // overflows and a corrupt shape never allocates more than the file holds.
+    const uint64_t elem = dtype == 0 ? sizeof(float) : sizeof(int64_t);
+    const uint64_t max_numel = r.left() / elem;
     int64_t dims[Shape::kMaxDims];
+    uint64_t product = 1;  // of the non-zero dimensions
     for (int d = 0; d < nd; ++d) {
       dims[d] = r.pod<int64_t>("dimension");
-      COMAC_CHECK(dims[d] >= 0 && dims[d] < (int64_t{1} << 40), "checkpoint ", path, ": tensor '", name,
-                  "' has dimension ", dims[d]);
+      COMAC_CHECK(dims[d] >= 0, "checkpoint ", path, ": tensor '", name, "' has dimension ", dims[d]);
+      if (dims[d] == 0) continue;
+      const uint64_t dim = static_cast<uint64_t>(dims[d]);
+      COMAC_CHECK(product <= max_numel / dim, "checkpoint ", path, ": tensor '", name, "' with size ", dims[d],
+                  " in dimension ", d, " needs more than the ", r.left(), " bytes left (truncated or corrupt)");
+      product *= dim;
     }
     Shape sh = Shape::of(dims, nd);
     if (dtype == 0) {

@@ -44,6 +44,10 @@ class Checkpoint {
 
   void save(const std::string& path) const;
   static Checkpoint load(const std::string& path);
+  // The same from the bytes of a checkpoint file; `source` names it in errors. Every length and
+  // shape is bounded by the bytes left before anything is allocated for it, and a name or a
+  // metadata key that appears twice is an error.
+  static Checkpoint parse(const std::string& bytes, const std::string& source);
 
  private:
   std::string where() const;

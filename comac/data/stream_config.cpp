@@ -1,6 +1,7 @@
 #include "comac/data/stream_config.h"
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -29,6 +30,13 @@ int64_t parse_int(const std::string& v, const std::string& where, const std::str
   return x;
 }
 
+// The same inside [lo, hi], checked before any narrowing cast (an int field must not wrap).
+int64_t parse_int_in(const std::string& v, const std::string& where, const std::string& key, int64_t lo, int64_t hi) {
+  int64_t x = parse_int(v, where, key);
+  COMAC_CHECK(x >= lo && x <= hi, where, ": ", key, "=", v, " is outside ", lo, "..", hi);
+  return x;
+}
+
 float parse_float(const std::string& v, const std::string& where, const std::string& key) {
   char* end = nullptr;
   errno = 0;
@@ -49,8 +57,8 @@ void set_key(SequenceSpec& s, const std::string& key, const std::string& v, cons
   } else if (key == "part") {
     size_t slash = v.find('/');
     COMAC_CHECK(slash != std::string::npos, where, ": part=", v, " must be k/n");
-    s.part = static_cast<int>(parse_int(v.substr(0, slash), where, key));
-    s.parts = static_cast<int>(parse_int(v.substr(slash + 1), where, key));
+    s.part = static_cast<int>(parse_int_in(v.substr(0, slash), where, key, 1, 1 << 20));
+    s.parts = static_cast<int>(parse_int_in(v.substr(slash + 1), where, key, 1, 1 << 20));
     COMAC_CHECK(s.parts >= 1 && s.part >= 1 && s.part <= s.parts, where, ": part=", v, " needs 1 <= k <= n");
   } else if (key == "conditions") {
     s.conditions = v;
@@ -66,8 +74,7 @@ void set_key(SequenceSpec& s, const std::string& key, const std::string& v, cons
   } else if (key == "path") {
     s.path = v;
   } else if (key == "lidar_beams") {
-    s.lidar_beams = static_cast<int>(parse_int(v, where, key));
-    COMAC_CHECK(s.lidar_beams >= 2 && s.lidar_beams <= 256, where, ": lidar_beams must be in 2..256");
+    s.lidar_beams = static_cast<int>(parse_int_in(v, where, key, 2, 256));
   } else if (key == "lidar_top" || key == "lidar_bottom") {
     float deg = parse_float(v, where, key);
     COMAC_CHECK(deg > -90 && deg < 90, where, ": ", key, " must be in (-90, 90) degrees");
@@ -147,6 +154,15 @@ StreamConfig load_stream_config(const std::string& path) {
   return parse_stream_config(ss.str(), path);
 }
 
+namespace {
+// The shortest text that reads back to the same float (the default 6 digits would not).
+std::string float_text(float x) {
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+}  // namespace
+
 std::string to_text(const StreamConfig& c) {
   std::ostringstream o;
   o << "stream " << c.name << "\nclasses " << c.classes << "\nimage " << c.width << "x" << c.height << "\n";
@@ -154,14 +170,14 @@ std::string to_text(const StreamConfig& c) {
     o << "sequence " << s.name << " seed=" << s.seed << " frames=" << s.frames;
     if (s.parts > 1) o << " part=" << s.part << "/" << s.parts;
     o << " conditions=" << s.conditions << " style=" << s.style << " lidar=" << s.lidar << " camera=" << s.camera
-      << " step=" << s.step;
+      << " step=" << float_text(s.step);
     if (!s.path.empty()) o << " path=" << s.path;
     if (s.lidar_beams) o << " lidar_beams=" << s.lidar_beams;
-    if (!std::isnan(s.lidar_top)) o << " lidar_top=" << s.lidar_top;
-    if (!std::isnan(s.lidar_bottom)) o << " lidar_bottom=" << s.lidar_bottom;
-    if (s.lidar_step > 0) o << " lidar_step=" << s.lidar_step;
-    if (s.lidar_height > 0) o << " lidar_height=" << s.lidar_height;
-    if (s.lidar_range > 0) o << " lidar_range=" << s.lidar_range;
+    if (!std::isnan(s.lidar_top)) o << " lidar_top=" << float_text(s.lidar_top);
+    if (!std::isnan(s.lidar_bottom)) o << " lidar_bottom=" << float_text(s.lidar_bottom);
+    if (s.lidar_step > 0) o << " lidar_step=" << float_text(s.lidar_step);
+    if (s.lidar_height > 0) o << " lidar_height=" << float_text(s.lidar_height);
+    if (s.lidar_range > 0) o << " lidar_range=" << float_text(s.lidar_range);
     o << "\n";
   }
   return o.str();

@@ -1,5 +1,7 @@
 #include "comac/models/preset.h"
 
+#include <cmath>
+#include <limits>
 #include <map>
 
 #include "tensor/error.h"
@@ -56,22 +58,56 @@ const std::map<std::string, const char*>& builtins() {
   return m;
 }
 
-std::vector<int64_t> ints(json::ConfigReader& r, const std::string& key, const std::vector<int64_t>& fb) {
+// Every number is range-checked before it is cast to its field's type: a value outside the
+// range would be undefined behaviour (float -> int of 1e300) or a silent wrap (int64 -> int).
+constexpr double kMaxExactInt = 9007199254740992.0;  // 2^53
+
+int64_t checked_int(const json::ConfigReader& r, const std::string& key, double d, int64_t lo, int64_t hi) {
+  COMAC_CHECK(std::isfinite(d) && std::fabs(d) <= kMaxExactInt && std::floor(d) == d, r.where(), ": key '", key,
+              "' holds ", d, ", expected an integer");
+  const int64_t v = static_cast<int64_t>(d);
+  COMAC_CHECK(v >= lo && v <= hi, r.where(), ": key '", key, "' is ", v, ", expected ", lo, " .. ", hi);
+  return v;
+}
+
+int64_t int_in(json::ConfigReader& r, const std::string& key, int64_t fallback, int64_t lo, int64_t hi) {
+  return r.has(key) ? checked_int(r, key, r.number(key), lo, hi) : fallback;
+}
+
+double number_in(json::ConfigReader& r, const std::string& key, double fallback, double lo, double hi) {
+  if (!r.has(key)) return fallback;
+  double d = r.number(key);
+  COMAC_CHECK(d >= lo && d <= hi, r.where(), ": key '", key, "' is ", d, ", expected ", lo, " .. ", hi);
+  return d;
+}
+
+// A float field: checked after the cast (in float), so that the value written back reads back.
+float float_in(json::ConfigReader& r, const std::string& key, float fallback, float lo, float hi) {
+  if (!r.has(key)) return fallback;
+  double d = r.number(key);
+  COMAC_CHECK(std::fabs(d) <= std::numeric_limits<float>::max(), r.where(), ": key '", key, "' is ", d,
+              ", expected ", lo, " .. ", hi);
+  const float f = static_cast<float>(d);
+  COMAC_CHECK(f >= lo && f <= hi, r.where(), ": key '", key, "' is ", d, ", expected ", lo, " .. ", hi);
+  return f;
+}
+
+std::vector<int64_t> ints(json::ConfigReader& r, const std::string& key, const std::vector<int64_t>& fb,
+                          int64_t lo, int64_t hi) {
   std::vector<double> fbd(fb.begin(), fb.end());
   std::vector<double> v = r.numbers(key, fbd);
   std::vector<int64_t> out;
-  for (double d : v) {
-    COMAC_CHECK(d == static_cast<double>(static_cast<int64_t>(d)), r.where(), ": key '", key, "' holds ", d,
-                ", expected integers");
-    out.push_back(static_cast<int64_t>(d));
-  }
+  for (double d : v) out.push_back(checked_int(r, key, d, lo, hi));
   return out;
 }
 
+constexpr int64_t kMaxSide = 16384;           // image and crop sides
+constexpr int64_t kMaxFrames = int64_t{1} << 40;
+
 void pair(json::ConfigReader& r, const std::string& key, int64_t& w, int64_t& h) {
   if (!r.has(key)) return;
-  std::vector<int64_t> v = ints(r, key, {});
-  COMAC_CHECK(v.size() == 2 && v[0] > 0 && v[1] > 0, r.where(), ": key '", key, "' must be [width, height]");
+  std::vector<int64_t> v = ints(r, key, {}, 1, kMaxSide);
+  COMAC_CHECK(v.size() == 2, r.where(), ": key '", key, "' must be [width, height]");
   w = v[0];
   h = v[1];
 }
@@ -104,51 +140,50 @@ Preset parse_preset(const json::Value& doc, const std::string& origin) {
               "', expected s2s or s2w");
   pair(r, "source_camera", p.source_width, p.source_height);
   pair(r, "target_camera", p.target_width, p.target_height);
-  p.target_frames_per_sequence = r.integer("target_frames_per_sequence", 0);
+  p.target_frames_per_sequence = int_in(r, "target_frames_per_sequence", 0, 0, kMaxFrames);
   {
     json::ConfigReader n = r.section("net2d");
-    p.net2d.unet.widths = ints(n, "widths", p.net2d.unet.widths);
-    p.net2d.unet.blocks = ints(n, "blocks", p.net2d.unet.blocks);
+    p.net2d.unet.widths = ints(n, "widths", p.net2d.unet.widths, 1, 4096);
+    p.net2d.unet.blocks = ints(n, "blocks", p.net2d.unet.blocks, 1, 64);
     COMAC_CHECK(p.net2d.unet.widths.size() == 4 && p.net2d.unet.blocks.size() == 4, origin,
                 ": net2d.widths and net2d.blocks need 4 entries each");
-    p.net2d.unet.dropout = static_cast<float>(n.number("dropout", p.net2d.unet.dropout));
+    p.net2d.unet.dropout = float_in(n, "dropout", p.net2d.unet.dropout, 0.0f, 0.99f);
     p.net2d.dual_head = n.boolean("dual_head", false);
     n.finish();
   }
   {
     json::ConfigReader n = r.section("net3d");
-    p.net3d.scn.m = n.integer("m", p.net3d.scn.m);
-    p.net3d.scn.levels = static_cast<int>(n.integer("levels", p.net3d.scn.levels));
-    p.net3d.scn.reps = static_cast<int>(n.integer("reps", p.net3d.scn.reps));
-    p.net3d.scn.voxelize.scale = static_cast<float>(n.number("scale", p.net3d.scn.voxelize.scale));
-    p.net3d.scn.voxelize.full_scale = n.integer("full_scale", p.net3d.scn.voxelize.full_scale);
+    p.net3d.scn.m = int_in(n, "m", p.net3d.scn.m, 1, 1024);
+    p.net3d.scn.levels = static_cast<int>(int_in(n, "levels", p.net3d.scn.levels, 1, 16));
+    p.net3d.scn.reps = static_cast<int>(int_in(n, "reps", p.net3d.scn.reps, 1, 16));
+    p.net3d.scn.voxelize.scale = float_in(n, "scale", p.net3d.scn.voxelize.scale, 1e-3f, 1e4f);
+    p.net3d.scn.voxelize.full_scale = int_in(n, "full_scale", p.net3d.scn.voxelize.full_scale, 1, int64_t{1} << 20);
     p.net3d.dual_head = n.boolean("dual_head", false);
-    COMAC_CHECK(p.net3d.scn.m >= 1 && p.net3d.scn.levels >= 1, origin, ": net3d.m and net3d.levels must be >= 1");
     n.finish();
   }
   {
     json::ConfigReader t = r.section("pretrain");
     PretrainRecipe& q = p.pretrain;
-    q.iterations = t.integer("iterations", q.iterations);
-    q.batch = t.integer("batch", q.batch);
-    q.lr = t.number("lr", q.lr);
+    q.iterations = int_in(t, "iterations", q.iterations, 1, int64_t{1} << 40);
+    q.batch = int_in(t, "batch", q.batch, 1, 4096);
+    q.lr = number_in(t, "lr", q.lr, 1e-12, 1e3);
     q.decay_at = t.numbers("decay_at", q.decay_at);
-    q.source_frames_per_sequence = t.integer("source_frames_per_sequence", q.source_frames_per_sequence);
-    q.val_frames_per_sequence = t.integer("val_frames_per_sequence", q.val_frames_per_sequence);
-    q.source_sequences = t.integer("source_sequences", q.source_sequences);
-    q.val_sequences = t.integer("val_sequences", q.val_sequences);
+    for (double f : q.decay_at)
+      COMAC_CHECK(f >= 0.0 && f <= 1.0, t.where(), ": key 'decay_at' holds ", f, ", expected fractions in 0 .. 1");
+    q.source_frames_per_sequence = int_in(t, "source_frames_per_sequence", q.source_frames_per_sequence, 0, kMaxFrames);
+    q.val_frames_per_sequence = int_in(t, "val_frames_per_sequence", q.val_frames_per_sequence, 0, kMaxFrames);
+    q.source_sequences = int_in(t, "source_sequences", q.source_sequences, 0, 1 << 20);
+    q.val_sequences = int_in(t, "val_sequences", q.val_sequences, 0, 1 << 20);
     pair(t, "crop", q.crop_w, q.crop_h);
-    q.hflip = static_cast<float>(t.number("hflip", q.hflip));
-    q.color_jitter = static_cast<float>(t.number("color_jitter", q.color_jitter));
-    q.rotation_noise = static_cast<float>(t.number("rotation_noise", q.rotation_noise));
-    q.flip_y = static_cast<float>(t.number("flip_y", q.flip_y));
+    q.hflip = float_in(t, "hflip", q.hflip, 0.0f, 1.0f);
+    q.color_jitter = float_in(t, "color_jitter", q.color_jitter, 0.0f, 1.0f);
+    q.rotation_noise = float_in(t, "rotation_noise", q.rotation_noise, 0.0f, 1e3f);
+    q.flip_y = float_in(t, "flip_y", q.flip_y, 0.0f, 1.0f);
     q.rotate_z = t.boolean("rotate_z", q.rotate_z);
     q.translate = t.boolean("translate", q.translate);
     q.class_weights = t.boolean("class_weights", q.class_weights);
-    q.checkpoint_every = t.integer("checkpoint_every", q.checkpoint_every);
-    q.seed = static_cast<uint64_t>(t.integer("seed", static_cast<int64_t>(q.seed)));
-    COMAC_CHECK(q.iterations >= 1 && q.batch >= 1 && q.lr > 0, origin,
-                ": pretrain.iterations, batch and lr must be positive");
+    q.checkpoint_every = int_in(t, "checkpoint_every", q.checkpoint_every, 0, int64_t{1} << 40);  // 0: never
+    q.seed = static_cast<uint64_t>(int_in(t, "seed", static_cast<int64_t>(q.seed), 0, int64_t{1} << 53));
     t.finish();
   }
   p.adapt = r.has("adapt") ? r.value("adapt") : json::Value::object();

@@ -207,12 +207,22 @@ class Parser {
       }
     }
   }
+  // Nesting deeper than this is an error, not a stack overflow (configs nest 3 or 4 deep).
+  static constexpr int kMaxDepth = 256;
+  struct DepthGuard {
+    int& depth;
+    explicit DepthGuard(int& d) : depth(d) { ++depth; }
+    ~DepthGuard() { --depth; }
+  };
   Value value() {
     ws();
     if (i_ >= t_.size()) fail("unexpected end of input");
     char c = t_[i_];
-    if (c == '{') return object();
-    if (c == '[') return arr();
+    if (c == '{' || c == '[') {
+      DepthGuard guard(depth_);
+      if (depth_ > kMaxDepth) fail(str("arrays and objects nested deeper than ", kMaxDepth));
+      return c == '{' ? object() : arr();
+    }
     if (c == '"') return Value(string());
     if (c == 't' && t_.compare(i_, 4, "true") == 0) {
       i_ += 4;
@@ -229,14 +239,74 @@ class Parser {
     if (c == '-' || (c >= '0' && c <= '9')) return number();
     fail(str("unexpected character '", c, "'"));
   }
+  bool digit_at(size_t j) const { return j < t_.size() && t_[j] >= '0' && t_[j] <= '9'; }
+  // JSON's number grammar exactly: -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)? (strtod alone
+  // would also take "-nan", "-inf", hex and leading zeros).
   Value number() {
-    const char* start = t_.c_str() + i_;
-    char* end = nullptr;
+    size_t j = i_;
+    if (t_[j] == '-') j++;
+    if (!digit_at(j)) fail("malformed number");
+    if (t_[j] == '0') {
+      j++;
+    } else {
+      while (digit_at(j)) j++;
+    }
+    if (j < t_.size() && t_[j] == '.') {
+      j++;
+      if (!digit_at(j)) fail("malformed number (no digit after the decimal point)");
+      while (digit_at(j)) j++;
+    }
+    if (j < t_.size() && (t_[j] == 'e' || t_[j] == 'E')) {
+      j++;
+      if (j < t_.size() && (t_[j] == '+' || t_[j] == '-')) j++;
+      if (!digit_at(j)) fail("malformed number (no digit in the exponent)");
+      while (digit_at(j)) j++;
+    }
+    const std::string token = t_.substr(i_, j - i_);
     errno = 0;
-    double d = std::strtod(start, &end);
-    if (end == start || errno == ERANGE) fail("malformed number");
-    i_ += static_cast<size_t>(end - start);
+    double d = std::strtod(token.c_str(), nullptr);
+    if (errno == ERANGE || !std::isfinite(d)) fail(str("number ", token, " is out of range"));
+    i_ = j;
     return Value(d);
+  }
+  unsigned hex4() {
+    if (i_ + 4 > t_.size()) fail("short \\u escape");
+    unsigned cp = 0;
+    for (int k = 0; k < 4; ++k) {
+      char h = t_[i_ + k];
+      unsigned v = h >= '0' && h <= '9' ? h - '0' : h >= 'a' && h <= 'f' ? h - 'a' + 10 : h >= 'A' && h <= 'F' ? h - 'A' + 10 : 16u;
+      if (v == 16u) fail("\\u escape needs 4 hex digits");
+      cp = cp * 16 + v;
+    }
+    i_ += 4;
+    return cp;
+  }
+  // One \uXXXX escape (after the 'u'), a surrogate pair taking two, appended as UTF-8.
+  void unicode_escape(std::string& s) {
+    unsigned cp = hex4();
+    if (cp >= 0xDC00 && cp <= 0xDFFF) fail("\\u escape: a low surrogate without a high one");
+    if (cp >= 0xD800 && cp <= 0xDBFF) {
+      if (t_.compare(i_, 2, "\\u") != 0) fail("\\u escape: a high surrogate without a low one");
+      i_ += 2;
+      unsigned lo = hex4();
+      if (lo < 0xDC00 || lo > 0xDFFF) fail("\\u escape: a high surrogate without a low one");
+      cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
+    }
+    if (cp < 0x80) {
+      s += static_cast<char>(cp);
+    } else if (cp < 0x800) {
+      s += static_cast<char>(0xC0 | (cp >> 6));
+      s += static_cast<char>(0x80 | (cp & 0x3F));
+    } else if (cp < 0x10000) {
+      s += static_cast<char>(0xE0 | (cp >> 12));
+      s += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+      s += static_cast<char>(0x80 | (cp & 0x3F));
+    } else {
+      s += static_cast<char>(0xF0 | (cp >> 18));
+      s += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
+      s += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+      s += static_cast<char>(0x80 | (cp & 0x3F));
+    }
   }
   std::string string() {
     i_++;  // opening quote
@@ -257,22 +327,7 @@ class Parser {
           case 'r': s += '\r'; break;
           case 'b': s += '\b'; break;
           case 'f': s += '\f'; break;
-          case 'u': {
-            if (i_ + 4 > t_.size()) fail("short \\u escape");
-            unsigned cp = static_cast<unsigned>(std::stoul(t_.substr(i_, 4), nullptr, 16));
-            i_ += 4;
-            if (cp < 0x80) {
-              s += static_cast<char>(cp);
-            } else if (cp < 0x800) {
-              s += static_cast<char>(0xC0 | (cp >> 6));
-              s += static_cast<char>(0x80 | (cp & 0x3F));
-            } else {
-              s += static_cast<char>(0xE0 | (cp >> 12));
-              s += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-              s += static_cast<char>(0x80 | (cp & 0x3F));
-            }
-            break;
-          }
+          case 'u': unicode_escape(s); break;
           default: fail(str("unknown escape \\", e));
         }
       } else {
@@ -337,6 +392,7 @@ class Parser {
   const std::string& t_;
   const std::string& src_;
   size_t i_ = 0;
+  int depth_ = 0;
 };
 }  // namespace
 

@@ -5,20 +5,33 @@
 #include <cmath>
 #include <cstring>
 
+#include "comac/util/file_bytes.h"
 #include "tensor/error.h"
 
 namespace comac::data {
 
 namespace {
 
-// Opens `path` with the simplified API; on failure throws with libpng's own message.
-void begin_read(png_image& img, const std::string& path) {
+constexpr uint64_t kMaxPixels = uint64_t{1} << 26;  // 8192 x 8192
+
+// Opens the PNG bytes with the simplified API; on failure throws with libpng's own message.
+// Then bounds the header's size: deflate expands at most 1032:1 and a PNG row holds at least
+// ceil(width / 8) + 1 bytes (1-bit pixels and the filter byte), so a header that claims more
+// pixels than the data could hold is an error before the output buffer is allocated.
+void begin_read(png_image& img, const unsigned char* data, size_t size, const std::string& path) {
   std::memset(&img, 0, sizeof(img));
   img.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_file(&img, path.c_str())) {
+  if (!png_image_begin_read_from_memory(&img, data, size)) {
     std::string msg = img.message;
     png_image_free(&img);
     throw Error(str("PNG ", path, ": cannot read (", msg, ")"));
+  }
+  const uint64_t w = img.width, h = img.height;
+  if (w * h > kMaxPixels || h * ((w + 7) / 8 + 1) > 1032 * uint64_t{size}) {
+    png_image_free(&img);
+    throw Error(str("PNG ", path, ": header claims ", w, " x ", h, " pixels, ",
+                    w * h > kMaxPixels ? "more than the limit of 8192 x 8192"
+                                       : str("more than its ", size, " bytes can hold (truncated or corrupt)")));
   }
 }
 
@@ -48,8 +61,13 @@ void write(int64_t width, int64_t height, png_uint_32 format, const void* buffer
 }  // namespace
 
 Rgb8Image read_png_rgb8(const std::string& path) {
+  std::vector<unsigned char> bytes = read_file_bytes(path, "PNG");
+  return decode_png_rgb8(bytes.data(), bytes.size(), path);
+}
+
+Rgb8Image decode_png_rgb8(const unsigned char* data, size_t size, const std::string& path) {
   png_image img;
-  begin_read(img, path);
+  begin_read(img, data, size, path);
   img.format = PNG_FORMAT_RGB;
   Rgb8Image out;
   out.width = img.width;
@@ -69,6 +87,9 @@ Tensor from_rgb8(const Rgb8Image& image) {
 }
 
 Tensor read_png_image(const std::string& path) { return from_rgb8(read_png_rgb8(path)); }
+Tensor decode_png_image(const unsigned char* data, size_t size, const std::string& what) {
+  return from_rgb8(decode_png_rgb8(data, size, what));
+}
 
 Rgb8Image to_rgb8(const Tensor& image, const std::string& what) {
   COMAC_CHECK(image.defined() && image.dim() == 3 && image.size(0) == 3, what,
@@ -103,8 +124,13 @@ void write_png_image(const std::string& path, const Tensor& image) {
 }
 
 Gray16Image read_png_gray16(const std::string& path) {
+  std::vector<unsigned char> bytes = read_file_bytes(path, "PNG");
+  return decode_png_gray16(bytes.data(), bytes.size(), path);
+}
+
+Gray16Image decode_png_gray16(const unsigned char* data, size_t size, const std::string& path) {
   png_image img;
-  begin_read(img, path);
+  begin_read(img, data, size, path);
   // Only a file written as linear 16-bit grey reads back without conversion.
   if (img.format != PNG_FORMAT_LINEAR_Y) {
     png_image_free(&img);

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <memory>
+#include <sstream>
 
 #include "tensor/error.h"
 
@@ -54,8 +55,16 @@ Mat34 mul34_44(const Mat34& a, const Mat44& b) {
 }
 
 CalibFile CalibFile::read(const std::string& path) {
-  std::ifstream in(path);
-  COMAC_CHECK(in, "calibration ", path, ": cannot open");
+  std::ifstream file(path, std::ios::binary);
+  COMAC_CHECK(file, "calibration ", path, ": cannot open");
+  std::stringstream text;
+  text << file.rdbuf();
+  COMAC_CHECK(!file.bad(), "calibration ", path, ": read failed");
+  return parse(text.str(), path);
+}
+
+CalibFile CalibFile::parse(const std::string& text, const std::string& path) {
+  std::istringstream in(text);
   CalibFile f;
   f.path_ = path;
   std::string line;
@@ -72,9 +81,10 @@ CalibFile CalibFile::read(const std::string& path) {
     COMAC_CHECK(!key.empty(), "calibration ", path, ":", lineno, ": empty key");
     std::vector<double> vals;
     const char* p = line.c_str() + colon + 1;
+    const char* line_end = line.c_str() + line.size();  // a NUL byte inside the line is not its end
     while (true) {
-      while (*p == ' ' || *p == '\t' || *p == '\r') ++p;
-      if (!*p) break;
+      while (p < line_end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+      if (p == line_end) break;
       char* end = nullptr;
       errno = 0;
       double v = std::strtod(p, &end);
@@ -106,16 +116,17 @@ Mat34 to34(const std::vector<double>& v) {
 }
 }  // namespace
 
-Calib read_odometry_calib(const std::string& path) {
-  CalibFile f = CalibFile::read(path);
+Calib read_odometry_calib(const std::string& path) { return odometry_calib(CalibFile::read(path)); }
+Calib read_object_calib(const std::string& path) { return object_calib(CalibFile::read(path)); }
+
+Calib odometry_calib(const CalibFile& f) {
   Calib c;
   c.P2 = to34(f.get("P2", 12));
   c.velo_to_cam = mat44_from_34(to34(f.get("Tr", 12)));
   return c;
 }
 
-Calib read_object_calib(const std::string& path) {
-  CalibFile f = CalibFile::read(path);
+Calib object_calib(const CalibFile& f) {
   Calib c;
   c.P2 = to34(f.get("P2", 12));
   std::vector<double> r = f.get("R0_rect", 9);

@@ -21,6 +21,8 @@ Mat34 mul34_44(const Mat34& a, const Mat44& b);
 class CalibFile {
  public:
   static CalibFile read(const std::string& path);
+  // The same from the text of a file; `path` only names it in errors.
+  static CalibFile parse(const std::string& text, const std::string& path);
   bool has(const std::string& key) const { return values_.count(key) != 0; }
   // The values of `key`, which must be exactly `count` numbers; a missing key or a wrong count
   // is a comac::Error naming the file and the key.
@@ -42,6 +44,8 @@ struct Calib {
 
 Calib read_odometry_calib(const std::string& path);  // calib.txt: P2, Tr
 Calib read_object_calib(const std::string& path);    // P2, R0_rect, Tr_velo_to_cam
+Calib odometry_calib(const CalibFile& f);
+Calib object_calib(const CalibFile& f);
 // Writes a SemanticKITTI calib.txt (P0..P3 = P2, Tr) with round-trip exact numbers.
 void write_odometry_calib(const std::string& path, const Calib& calib);
 

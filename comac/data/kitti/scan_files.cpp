@@ -14,26 +14,17 @@ using File = std::unique_ptr<FILE, int (*)(FILE*)>;
 File open(const std::string& path, const char* mode) { return File(std::fopen(path.c_str(), mode), &std::fclose); }
 }  // namespace
 
-std::vector<unsigned char> read_file_bytes(const std::string& path, const char* what) {
-  File f = open(path, "rb");
-  COMAC_CHECK(f, what, " ", path, ": cannot open");
-  COMAC_CHECK(std::fseek(f.get(), 0, SEEK_END) == 0, what, " ", path, ": cannot seek");
-  long size = std::ftell(f.get());
-  COMAC_CHECK(size >= 0, what, " ", path, ": cannot tell its size");
-  std::rewind(f.get());
-  std::vector<unsigned char> bytes(static_cast<size_t>(size));
-  COMAC_CHECK(std::fread(bytes.data(), 1, bytes.size(), f.get()) == bytes.size(), what, " ", path,
-              ": read failed");
-  return bytes;
-}
-
 Tensor read_velodyne(const std::string& path) {
   std::vector<unsigned char> bytes = read_file_bytes(path, "velodyne scan");
-  COMAC_CHECK(bytes.size() % 16 == 0, "velodyne scan ", path, ": ", bytes.size(),
+  return parse_velodyne(bytes.data(), bytes.size(), path);
+}
+
+Tensor parse_velodyne(const unsigned char* data, size_t size, const std::string& path) {
+  COMAC_CHECK(size % 16 == 0, "velodyne scan ", path, ": ", size,
               " bytes is not a multiple of 16 (4 float32 per point): truncated or not a .bin scan");
-  const int64_t n = static_cast<int64_t>(bytes.size() / 16);
+  const int64_t n = static_cast<int64_t>(size / 16);
   Tensor t = Tensor::empty({n, 4});
-  if (n) std::memcpy(t.data(), bytes.data(), bytes.size());
+  if (n) std::memcpy(t.data(), data, size);
   const float* p = t.data();
   for (int64_t i = 0; i < 4 * n; ++i)
     COMAC_CHECK(std::isfinite(p[i]), "velodyne scan ", path, ": point ", i / 4, " has a non-finite value (",
@@ -53,13 +44,17 @@ void write_velodyne(const std::string& path, const Tensor& points) {
 
 std::vector<uint32_t> read_labels(const std::string& path, int64_t expected_count) {
   std::vector<unsigned char> bytes = read_file_bytes(path, "label file");
-  COMAC_CHECK(bytes.size() % 4 == 0, "label file ", path, ": ", bytes.size(),
-              " bytes is not a multiple of 4 (one uint32 per point)");
-  const int64_t n = static_cast<int64_t>(bytes.size() / 4);
+  return parse_labels(bytes.data(), bytes.size(), expected_count, path);
+}
+
+std::vector<uint32_t> parse_labels(const unsigned char* data, size_t size, int64_t expected_count,
+                                   const std::string& path) {
+  COMAC_CHECK(size % 4 == 0, "label file ", path, ": ", size, " bytes is not a multiple of 4 (one uint32 per point)");
+  const int64_t n = static_cast<int64_t>(size / 4);
   COMAC_CHECK(expected_count < 0 || n == expected_count, "label file ", path, ": ", n,
               " labels for a scan of ", expected_count, " points");
   std::vector<uint32_t> ids(static_cast<size_t>(n));
-  if (n) std::memcpy(ids.data(), bytes.data(), bytes.size());
+  if (n) std::memcpy(ids.data(), data, size);
   for (auto& v : ids) v &= 0xFFFFu;
   return ids;
 }
