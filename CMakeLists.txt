@@ -51,7 +51,7 @@ target_compile_options(comac_build_flags INTERFACE -Wall -Wextra -Wno-unused-par
 if(COMAC_SANITIZE OR COMAC_FUZZ)
   # -fno-sanitize-recover: undefined behaviour aborts (fails the test or is a fuzz finding).
   target_compile_options(comac_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-    -fno-sanitize-recover=undefined -g)
+    -fno-sanitize-recover=undefined -g1)
   target_link_options(comac_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
 if(COMAC_FUZZ)

@@ -234,20 +234,26 @@ Checkpoint Checkpoint::parse(const std::string& b, const std::string& path) {
     COMAC_CHECK(dtype <= 1, "checkpoint ", path, ": tensor '", name, "' has unknown dtype ", int(dtype));
     COMAC_CHECK(nd <= Shape::kMaxDims, "checkpoint ", path, ": tensor '", name, "' has ", int(nd), " dimensions");
     COMAC_CHECK(seen.insert(name).second, "checkpoint ", path, ": tensor '", name, "' appears twice");
-    // The data must fit in the bytes left: the product of the non-zero dimensions is checked
-    // dimension by dimension, so that no element count (nor any partial product a view takes)
-    // overflows and a corrupt shape never allocates more than the file holds.
-    const uint64_t elem = dtype == 0 ? sizeof(float) : sizeof(int64_t);
-    const uint64_t max_numel = r.left() / elem;
     int64_t dims[Shape::kMaxDims];
-    uint64_t product = 1;  // of the non-zero dimensions
+    bool empty = false;
     for (int d = 0; d < nd; ++d) {
       dims[d] = r.pod<int64_t>("dimension");
       COMAC_CHECK(dims[d] >= 0, "checkpoint ", path, ": tensor '", name, "' has dimension ", dims[d]);
+      empty |= dims[d] == 0;
+    }
+    // The data must fit in the bytes left (an empty tensor's other sizes stay below 2^40): the
+    // product of the non-zero dimensions is checked one at a time, so that no element count
+    // (nor any partial product a view takes) overflows and a corrupt shape never allocates more
+    // than the file holds.
+    const uint64_t elem = dtype == 0 ? sizeof(float) : sizeof(int64_t);
+    const uint64_t limit = empty ? uint64_t{1} << 40 : r.left() / elem;
+    uint64_t product = 1;
+    for (int d = 0; d < nd; ++d) {
       if (dims[d] == 0) continue;
       const uint64_t dim = static_cast<uint64_t>(dims[d]);
-      COMAC_CHECK(product <= max_numel / dim, "checkpoint ", path, ": tensor '", name, "' with size ", dims[d],
-                  " in dimension ", d, " needs more than the ", r.left(), " bytes left (truncated or corrupt)");
+      COMAC_CHECK(product <= limit / dim, "checkpoint ", path, ": tensor '", name, "' with size ", dims[d],
+                  " in dimension ", d,
+                  empty ? str(" is too large") : str(" needs more than the ", r.left(), " bytes left (truncated or corrupt)"));
       product *= dim;
     }
     Shape sh = Shape::of(dims, nd);

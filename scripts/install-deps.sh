@@ -5,7 +5,8 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build ccache pkg-config
       libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
       libsuitesparse-dev libembree-dev libpng-dev zlib1g-dev
-      libabsl-dev robin-map-dev)
+      libabsl-dev robin-map-dev
+      clang libclang-rt-14-dev libomp-dev)  # clang: the libFuzzer targets (fuzz/, COMAC_FUZZ)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
