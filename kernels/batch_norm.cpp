@@ -22,7 +22,7 @@ void channel_sums(double* s1, double* s2, const BnDims& d, Pair pair) {
   if (d.inner == 1) {
     const int64_t chunks = (d.outer + kRowChunk - 1) / kRowChunk;
     double* part = arena.alloc<double>(static_cast<size_t>(std::max<int64_t>(chunks, 1) * C * 2));
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
     for (int64_t ch = 0; ch < chunks; ++ch) {
       double* p1 = part + ch * C * 2;
       double* p2 = p1 + C;
@@ -45,7 +45,7 @@ void channel_sums(double* s1, double* s2, const BnDims& d, Pair pair) {
     // One partial per (outer, channel) plane of `inner` contiguous values.
     const int64_t planes = d.outer * C;
     double* part = arena.alloc<double>(static_cast<size_t>(std::max<int64_t>(planes, 1) * 2));
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
     for (int64_t pl = 0; pl < planes; ++pl) {
       double a1 = 0.0, a2 = 0.0;
       const int64_t base = pl * d.inner, c = pl % C;
@@ -94,7 +94,7 @@ void batch_norm_apply(float* y, const float* x, const float* mean, const float* 
   const int64_t C = d.channels;
   const int64_t planes = d.outer * C;
   if (d.inner == 1) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
     for (int64_t r = 0; r < d.outer; ++r)
       for (int64_t c = 0; c < C; ++c) {
         float s = invstd[c] * (gamma ? gamma[c] : 1.0f);
@@ -102,7 +102,7 @@ void batch_norm_apply(float* y, const float* x, const float* mean, const float* 
       }
     return;
   }
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
   for (int64_t pl = 0; pl < planes; ++pl) {
     const int64_t c = pl % C;
     const float s = invstd[c] * (gamma ? gamma[c] : 1.0f);
@@ -141,7 +141,7 @@ void batch_norm_backward(float* dx, float* dgamma, float* dbeta, const float* dy
     // Channel by loop position, never by a division per element: rows [N, C] run row by row,
     // NCHW plane by plane.
     if (d.inner == 1) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
       for (int64_t r = 0; r < d.outer; ++r)
         for (int64_t c = 0; c < C; ++c) {
           const int64_t i = r * C + c;
@@ -149,7 +149,7 @@ void batch_norm_backward(float* dx, float* dgamma, float* dbeta, const float* dy
           dx[i] += k[c] * (dy[i] - a[c] - xh * b[c]);
         }
     } else {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
       for (int64_t pl = 0; pl < d.outer * C; ++pl) {
         const int64_t c = pl % C;
         for (int64_t i = pl * d.inner; i < (pl + 1) * d.inner; ++i) {

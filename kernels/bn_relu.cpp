@@ -155,7 +155,7 @@ void backward_impl(float* dx, float* dr, float* dgamma, float* dbeta, const floa
   const bool need_dx = dx || dr;
   auto at = [](const float* p, int64_t o) { return p ? p + o : nullptr; };
   if (d.outer == 1) {  // one plane per channel: sums then update, in cache
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
     for (int64_t c = 0; c < C; ++c) {
       const int64_t o = c * d.inner;
       double s1 = 0.0, s2 = 0.0;
@@ -173,7 +173,7 @@ void backward_impl(float* dx, float* dr, float* dgamma, float* dbeta, const floa
   Arena::Scope scope(arena);
   double* part = arena.alloc<double>(static_cast<size_t>(2 * planes));
   float* kab = arena.alloc<float>(static_cast<size_t>(3 * C));
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
   for (int64_t pl = 0; pl < planes; ++pl) {
     const int64_t c = pl % C, o = pl * d.inner;
     double s1 = 0.0, s2 = 0.0;
@@ -186,7 +186,7 @@ void backward_impl(float* dx, float* dr, float* dgamma, float* dbeta, const floa
     coeffs(c, s1, s2, kab[c], kab[C + c], kab[2 * C + c]);
   }
   if (!need_dx) return;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
   for (int64_t pl = 0; pl < planes; ++pl) {
     const int64_t c = pl % C, o = pl * d.inner;
     grad_apply<kFromX>(dx ? dx + o : nullptr, dr ? dr + o : nullptr, dy + o, at(y, o), x + o, d.inner, mean[c],
@@ -205,7 +205,7 @@ void bn_relu_stats(float* mean, float* var, const float* x, const BnDims& d) {
   Arena& arena = thread_arena();
   Arena::Scope scope(arena);
   double* part = arena.alloc<double>(static_cast<size_t>(2 * planes));
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
   for (int64_t pl = 0; pl < planes; ++pl) {
     double s1 = 0.0, s2 = 0.0;
     stat_sums(s1, s2, x + pl * d.inner, d.inner, x[(pl % C) * d.inner]);
@@ -222,7 +222,7 @@ void bn_relu_apply(float* y, const float* x, const float* r, const float* mean, 
                    const float* gamma, const float* beta, const BnDims& d) {
   const int64_t C = d.channels;
   if (d.inner == 1) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
     for (int64_t row = 0; row < d.outer; ++row)
       for (int64_t c = 0; c < C; ++c) {
         const int64_t i = row * C + c;
@@ -231,7 +231,7 @@ void bn_relu_apply(float* y, const float* x, const float* r, const float* mean, 
       }
     return;
   }
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
   for (int64_t pl = 0; pl < d.outer * C; ++pl) {
     const int64_t c = pl % C, o = pl * d.inner;
     const float s = scale_of(invstd, gamma, c);
@@ -244,7 +244,7 @@ void bn_relu_forward_batch(float* y, float* mean, float* var, float* invstd, con
   const int64_t C = d.channels, M = d.count();
   auto inv = [eps](float v) { return 1.0f / std::sqrt(v + eps); };
   if (d.outer == 1 && d.inner > 1) {  // one plane per channel: statistics then apply, in cache
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
     for (int64_t c = 0; c < C; ++c) {
       const float* xc = x + c * d.inner;
       double s1 = 0.0, s2 = 0.0;

@@ -9,7 +9,7 @@ namespace comac::kernels {
 void add_partials_in_order(float* dst, const float* partial, int64_t groups, int64_t n) {
   constexpr int64_t kChunk = 4096;
   const int64_t chunks = ceil_div(n, kChunk);
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(n * groups)) schedule(static)
   for (int64_t c = 0; c < chunks; ++c) {
     const int64_t i1 = std::min(n, (c + 1) * kChunk);
     for (int64_t i = c * kChunk; i < i1; ++i) {
@@ -21,7 +21,7 @@ void add_partials_in_order(float* dst, const float* partial, int64_t groups, int
 }
 
 void add_channel_sums(float* db, const float* dy, int64_t N, int64_t C, int64_t plane) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static)
+#pragma omp parallel for num_threads(comac::threads_for(N * C * plane)) schedule(static)
   for (int64_t c = 0; c < C; ++c) {
     double acc = 0.0;
     for (int64_t n = 0; n < N; ++n) {

@@ -5,4 +5,4 @@ cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"${COMAC_BUILD_JOBS:-2}" --target comac_cli
-exec build/bin/comac train-toy "$@"
+exec build/bin/comac demo "$@"
