@@ -1,0 +1,87 @@
+// One frame of CoMAC adaptation (teacher on the raw input and every view for both modalities,
+// iMPA/xMPF, queues, student forward, contrastive loss, backward, Adam, EMA) at the embedded
+// and the paper preset, on simulated s2s target frames at the preset's camera size. The
+// networks are freshly initialised (cost does not depend on the weights) with source
+// statistics taken from their own features, so no checkpoint is needed. Each stage of the
+// method's timer is a counter (ms per frame); the frame total is the iteration time.
+// Args: preset (0 embedded, 1 paper), threads.
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "comac/data/stream.h"
+#include "comac/data/stream_config.h"
+#include "comac/methods/method.h"
+#include "comac/models/preset.h"
+#include "comac/train/source_stats.h"
+#include "tensor/threads.h"
+
+using namespace comac;
+
+namespace {
+constexpr int kFrames = 4;  // distinct frames cycled through (a new frame every step)
+
+struct FrameSetup {
+  models::SourceModel source;
+  std::vector<data::Frame> frames;
+};
+
+FrameSetup& frame_setup(int preset_index) {
+  static std::map<int, FrameSetup> cache;
+  auto it = cache.find(preset_index);
+  if (it != cache.end()) return it->second;
+  models::Preset p = models::load_preset(preset_index == 0 ? "embedded" : "paper");
+  data::StreamOptions o;
+  o.width = p.target_width;
+  o.height = p.target_height;
+  o.frames = kFrames;
+  o.classes = p.classes;
+  data::Stream stream(data::builtin_stream(p.classes, "train"), o);
+  FrameSetup s{models::SourceModel::create(p, 1), {}};
+  for (int i = 0; i < kFrames; ++i) {
+    data::Frame f;
+    stream.next(f);
+    s.frames.push_back(std::move(f));
+  }
+  const int64_t k = data::kNumClasses;
+  train::ClassStatsAccumulator a2(k, s.source.net2d->feature_dim()), a3(k, s.source.net3d->feature_dim());
+  s.source.net2d->set_norm_mode(ag::NormMode::BatchStats);
+  s.source.net3d->set_norm_mode(ag::NormMode::BatchStats);
+  for (const data::Frame& f : s.frames) {
+    a2.add(s.source.net2d->forward(f.image, f.pixels).features.value(), f.labels);
+    a3.add(s.source.net3d->forward(f.points).features.value(), f.labels);
+  }
+  s.source.stats2d = a2.finish();
+  s.source.stats3d = a3.finish();
+  return cache.emplace(preset_index, std::move(s)).first->second;
+}
+}  // namespace
+
+static void BM_ComacFrame(benchmark::State& state) {
+  set_num_threads(static_cast<int>(state.range(1)));
+  FrameSetup& s = frame_setup(static_cast<int>(state.range(0)));
+  const json::Value& adapt = s.source.preset.adapt;
+  const json::Value settings = adapt.is_object() && adapt.has("comac") ? adapt.at("comac") : json::Value();
+  auto method = methods::make_method("comac", s.source, settings, 1);
+  for (int i = 0; i < 2; ++i) method->step(s.frames[i % kFrames]);  // warm: queues, pools, arenas
+  method->timer().clear();
+  int64_t n = 0;
+  for (auto _ : state) {
+    methods::FrameResult r = method->step(s.frames[n % kFrames]);
+    benchmark::DoNotOptimize(r.prob3d.data());
+    ++n;
+  }
+  const StageTimer& t = method->timer();
+  for (int i = 0; i < t.size(); ++i)
+    state.counters[std::string("ms_") + t.stage(i).name] = t.stage(i).total_ms / static_cast<double>(n);
+  state.counters["points"] = static_cast<double>(s.frames[0].num_points());
+  state.SetLabel(s.source.preset.name);
+}
+BENCHMARK(BM_ComacFrame)
+    ->ArgNames({"preset", "threads"})
+    ->ArgsProduct({{0, 1}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
