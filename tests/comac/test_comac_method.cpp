@@ -7,6 +7,7 @@
 #include "kernels/elementwise.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/test_support.h"
+#include "tensor/threads.h"
 
 using namespace comac;
 using namespace comac::methods;
@@ -171,4 +172,32 @@ TEST(ComacMethod, StateRoundTripContinuesBitIdentically) {
     EXPECT_EQ(ra.loss, rb.loss);
   }
   EXPECT_TRUE(test::bitwise_equal(a.queues(0).features(), b.queues(0).features()));
+}
+
+// At two threads the 2D and the 3D teacher run concurrently, one thread each; at one thread in
+// turn. Predictions (which, after the first frame, depend on every update before), losses and
+// pseudo-labels must be the same bits either way.
+TEST(ComacMethod, OneAndTwoThreadsGiveTheSameBits) {
+  models::SourceModel src = test::tiny_source(6);
+  std::vector<FrameResult> runs[2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    set_num_threads(threads);
+    ComacSettings s = small_settings();
+    s.teachers = threads == 2 ? "on" : "off";
+    ComacMethod m(src, s, 11);
+    Rng rng(5);
+    for (int it = 0; it < 4; ++it) {
+      FrameResult r = m.step(test::random_frame(rng));
+      ag::tape().reset();
+      runs[threads - 1].push_back(r);
+    }
+  }
+  set_num_threads(1);
+  for (int it = 0; it < 4; ++it) {
+    const FrameResult &a = runs[0][it], &b = runs[1][it];
+    EXPECT_TRUE(test::bitwise_equal(a.prob2d, b.prob2d)) << "frame " << it;
+    EXPECT_TRUE(test::bitwise_equal(a.prob3d, b.prob3d)) << "frame " << it;
+    EXPECT_EQ(a.loss, b.loss) << "frame " << it;
+    for (int64_t i = 0; i < a.pseudo_label.numel(); ++i) ASSERT_EQ(a.pseudo_label[i], b.pseudo_label[i]);
+  }
 }

@@ -1,6 +1,11 @@
 #include "comac/methods/comac/comac_method.h"
 
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <exception>
 
 #include "autograd/ops/basic.h"
 #include "autograd/ops/comac_ops.h"
@@ -13,6 +18,7 @@
 #include "kernels/comac/fusion.h"
 #include "kernels/elementwise.h"
 #include "kernels/normalize.h"
+#include "tensor/threads.h"
 
 namespace comac::methods {
 
@@ -109,14 +115,14 @@ void ComacMethod::impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_au
                      k_aug.data(), n, K_, mode);
 }
 
-ComacMethod::TeacherOut ComacMethod::teacher(int m, const data::Frame& f) {
+ComacMethod::TeacherOut ComacMethod::teacher(int m, const data::Frame& f, StageTimer& timer) {
   TeacherOut t;
   if (m == k2D && !f.image.defined()) return t;  // no camera: the 2D modality is absent
   ag::NoGradGuard ng;
   const int64_t n = f.num_points();
   models::NetOutput raw;
   {
-    StageTimer::Scope sc(timer_, m == k2D ? "teacher 2D raw" : "teacher 3D raw");
+    StageTimer::Scope sc(timer, m == k2D ? "teacher 2D raw" : "teacher 3D raw");
     raw = m == k2D ? teacher_.net2d->forward(f.image, f.pixels) : teacher_.net3d->forward(f.points);
   }
   t.present = true;
@@ -127,7 +133,7 @@ ComacMethod::TeacherOut ComacMethod::teacher(int m, const data::Frame& f) {
   Tensor p_sum = Tensor::zeros({n, K_}), z_sum = Tensor::zeros({n, F});
   const size_t views = m == k2D ? s_.resize.size() : s_.rotate.size();
   {
-    StageTimer::Scope sc(timer_, m == k2D ? "teacher 2D views" : "teacher 3D views");
+    StageTimer::Scope sc(timer, m == k2D ? "teacher 2D views" : "teacher 3D views");
     for (size_t v = 0; v < views; ++v) {
       models::NetOutput o;
       if (m == k2D) {
@@ -140,7 +146,7 @@ ComacMethod::TeacherOut ComacMethod::teacher(int m, const data::Frame& f) {
       kernels::axpy(z_sum.data(), 1.0f, normalized(o.features.value()).data(), z_sum.numel());
     }
   }
-  StageTimer::Scope sc(timer_, "iMPA + xMPF");
+  StageTimer::Scope sc(timer, "iMPA + xMPF");
   if (views == 0) {  // no views configured: the raw prediction stands in for the average
     t.p_aug = t.p;
     z_sum = normalized(raw.features.value());
@@ -184,13 +190,55 @@ FrameResult ComacMethod::predict(const data::Frame& f) {
   return r;
 }
 
+// The 2D and the 3D teacher (raw input, views, iMPA) are independent: their own networks, a
+// thread-local tape and arenas, a locked storage pool. With two or more threads they can run
+// side by side, one thread each, their kernels serial inside (nested regions are inactive),
+// instead of in turn over a team of two whose small regions spend much of their time forking
+// and joining. That pays when the two sides cost about the same (the embedded preset: 82 vs
+// 119 ms a frame); when one side dominates (the paper preset's 2D teacher is ten times its 3D
+// one) it would leave that side one thread. So the first frames run in turn and are timed,
+// and the sides run concurrently from then on if the smaller takes at least half the larger.
+// The results are the same bits either way: no kernel's result depends on its thread count.
+void ComacMethod::teachers(const data::Frame& f, TeacherOut* t) {
+  constexpr int kTimedFrames = 2;  // the first is a warm-up (pools, arenas); the second decides
+  const bool both = f.image.defined() && num_threads() >= 2;
+  const bool side_by_side = s_.teachers == "on" || (s_.teachers == "auto" && timed_frames_ >= kTimedFrames && concurrent_);
+  if (!both || !side_by_side) {
+    double ms[2];
+    for (int m = 0; m < 2; ++m) {
+      const auto t0 = std::chrono::steady_clock::now();
+      t[m] = teacher(m, f, timer_);
+      ms[m] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
+    if (both && s_.teachers == "auto" && timed_frames_ < kTimedFrames && ++timed_frames_ == kTimedFrames)
+      concurrent_ = std::min(ms[0], ms[1]) >= 0.5 * std::max(ms[0], ms[1]);
+    return;
+  }
+  std::exception_ptr error[2];
+#pragma omp parallel num_threads(2)
+  {
+    const int m = omp_get_thread_num();
+    try {
+      t[m] = teacher(m, f, side_timer_[m]);
+    } catch (...) {
+      error[m] = std::current_exception();  // an exception must not leave the parallel region
+    }
+  }
+  for (int m = 0; m < 2; ++m) {
+    if (error[m]) std::rethrow_exception(error[m]);
+    timer_.merge(side_timer_[m]);  // the two sides overlap in wall-clock time
+    side_timer_[m].clear();
+  }
+}
+
 FrameResult ComacMethod::step(const data::Frame& f) {
   frames_++;
   if (f.num_points() == 0) return empty_result(f);  // nothing in view: nothing to predict or learn
   const int64_t n = f.num_points();
   FrameResult r;
   // Steps 1-3: teacher raw + views, iMPA, per modality.
-  TeacherOut t[2] = {teacher(k2D, f), teacher(k3D, f)};
+  TeacherOut t[2];
+  teachers(f, t);
   // Step 4: xMPF (eq. 8-10). A missing modality has weight zero.
   Tensor pxm = Tensor::empty({n, K_});
   {

@@ -46,7 +46,8 @@ class ComacMethod : public Method {
     Tensor w_hat;           // [N] xMPF's modality weight (eq. 8)
     bool present = false;
   };
-  TeacherOut teacher(int m, const data::Frame& f);
+  TeacherOut teacher(int m, const data::Frame& f, StageTimer& timer);
+  void teachers(const data::Frame& f, TeacherOut* t);  // both modalities, concurrently when threads allow
   void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
   void update_queues(int m, const Tensor& anchors, const IntTensor& cls, const IntTensor& counts, bool restore);
   FrameResult empty_result(const data::Frame& f) const;
@@ -55,6 +56,9 @@ class ComacMethod : public Method {
   models::SourceModel student_, teacher_;
   std::unique_ptr<ag::Adam> opt_;
   Modality mod_[2];
+  StageTimer side_timer_[2];  // the concurrent teachers' stages, merged into timer_ after
+  int timed_frames_ = 0;      // frames whose teachers ran in turn and were timed (see teachers())
+  bool concurrent_ = false;   // the teachers run side by side from then on
   Rng rng_;
   int64_t K_;
   int64_t frames_ = 0, restores_ = 0, enqueues_ = 0;

@@ -52,6 +52,9 @@ ComacSettings ComacSettings::from_json(const json::Value& v, const std::string& 
   s.predict = r.string("predict", s.predict);
   COMAC_CHECK(s.predict == "teacher" || s.predict == "student" || s.predict == "impa" || s.predict == "xmpf", where,
               ": predict '", s.predict, "', expected teacher, student, impa or xmpf");
+  s.teachers = r.string("teachers", s.teachers);
+  COMAC_CHECK(s.teachers == "auto" || s.teachers == "on" || s.teachers == "off", where, ": teachers '", s.teachers,
+              "', expected auto, on or off");
   s.raw_only = r.boolean("raw_only", false);
   s.aug_only = r.boolean("aug_only", false);
   s.no_impa = r.boolean("no_impa", false);
@@ -95,6 +98,7 @@ json::Value ComacSettings::to_json() const {
   v["renorm_centroids"] = renorm_centroids;
   v["renorm_source_samples"] = renorm_source_samples;
   v["predict"] = predict;
+  v["teachers"] = teachers;
   v["raw_only"] = raw_only;
   v["aug_only"] = aug_only;
   v["no_impa"] = no_impa;
