@@ -37,6 +37,11 @@ const char* kPaper = R"({
 // this size: the queues scaled with the points per frame (about 5k in view, a fourth of the
 // paper's 20k: N_q 1024, N_enq 50) and fewer views than the paper's 4 x 5 (2 resizes, 3
 // rotations; its Table 2 finds the 3D views matter most), so that a frame fits in 100 ms.
+// The streams are short (20 frames a sequence, 240 in s2s, against the paper's thousands), so
+// the teacher's EMA is faster (lambda_s 0.99: a time constant of 100 frames instead of 1,000)
+// and the learning rate higher (1e-3 instead of 1.25e-5: `comac sweep` over 1e-4..3e-3 found it
+// best on s2s; the scores move by less than one point across that range). Every baseline's
+// learning rate is the better of 1e-4 and 1e-3 in the same sweep on s2s, as the paper tuned all.
 const char* kEmbedded = R"({
   "name": "embedded",
   "classes": "s2s",
@@ -50,7 +55,10 @@ const char* kEmbedded = R"({
                "crop": [240, 151], "hflip": 0.5, "color_jitter": 0.4,
                "rotation_noise": 0.1, "flip_y": 0.5, "rotate_z": true, "translate": true,
                "checkpoint_every": 400, "seed": 1},
-  "adapt": {"comac": {"n_q": 1024, "n_enq": 50, "resize": [0.5, 0.75], "rotate": [90, 180, 270]}}
+  "adapt": {"comac": {"n_q": 1024, "n_enq": 50, "resize": [0.5, 0.75], "rotate": [90, 180, 270],
+                      "lr": 1e-3, "lambda_s": 0.99},
+            "tent": {"lr": 1e-4}, "pslabel": {"lr": 1e-3}, "xmuda_pl": {"lr": 1e-3}, "mmtta": {"lr": 1e-3},
+            "mmtta_rs": {"lr": 1e-3}, "cotta": {"lr": 1e-4}, "eata": {"lr": 1e-3}, "eta": {"lr": 1e-3}}
 })";
 
 const std::map<std::string, const char*>& builtins() {
