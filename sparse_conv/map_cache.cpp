@@ -28,6 +28,7 @@ MapCache::Level& MapCache::level(int l) {
   COMAC_CHECK(levels_ > 0, "MapCache: no frame (call reset with the level-0 sites first)");
   COMAC_CHECK(l >= 0 && l < kMaxLevels, "MapCache: level ", l, " outside [0, ", kMaxLevels, ")");
   while (levels_ <= l) {
+    BuildClock clock{build_ms_};
     Level& fine = levels_data_[levels_ - 1];
     Level& coarse = levels_data_[levels_];
     build_down_map(fine.down, coarse.keys, coarse.table, fine.keys.data(), fine.keys.numel());
@@ -45,6 +46,7 @@ const KeyTensor& MapCache::keys(int l) { return level(l).keys; }
 const CoordHashTable& MapCache::table(int l) {
   Level& L = level(l);
   if (!L.table_ok) {
+    BuildClock clock{build_ms_};
     fill_table(L.table, L.keys.data(), L.keys.numel());
     L.table_ok = true;
     L.builds.table++;
@@ -56,6 +58,7 @@ const SubmMap& MapCache::subm(int l) {
   Level& L = level(l);
   if (!L.subm_ok) {
     const CoordHashTable& t = table(l);
+    BuildClock clock{build_ms_};
     build_subm_map(L.subm, L.keys.data(), L.keys.numel(), t);
     L.subm_ok = true;
     L.builds.subm++;

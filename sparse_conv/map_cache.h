@@ -5,6 +5,7 @@
 // alive even after the cache moved on to the next frame. The hash tables are kept across
 // frames (clear() keeps their slots), so a warm frame loop touches no fresh pages.
 #pragma once
+#include <chrono>
 #include <cstdint>
 
 #include "sparse_conv/kernel_map.h"
@@ -36,6 +37,9 @@ class MapCache {
   };
   Builds builds(int level) const;
   uint64_t frame() const { return frame_; }
+  // Wall-clock milliseconds spent building hash tables and maps since construction (the
+  // per-frame cost tables report the difference across a frame as the kernel-map stage).
+  double build_ms() const { return build_ms_; }
 
  private:
   struct Level {
@@ -50,6 +54,13 @@ class MapCache {
   Level levels_data_[kMaxLevels];
   int levels_ = 0;
   uint64_t frame_ = 0;
+  double build_ms_ = 0.0;
+  // Adds the lifetime of the scope to build_ms_.
+  struct BuildClock {
+    double& total;
+    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+    ~BuildClock() { total += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); }
+  };
 };
 
 }  // namespace comac::sparse

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "autograd/ops/norm_stats.h"
 #include "autograd/tape.h"
 #include "kernels/bn_relu.h"
 #include "kernels/conv2d_cat.h"
@@ -42,18 +43,8 @@ Var conv2d_bn_relu_input(const Var& skip, const Var& x, const Var& gamma, const 
   // The batch norm's statistics, as batch_norm_relu computes them.
   const bool batch_stats = args.mode != NormMode::Eval;
   Tensor mean = Tensor::empty({C}), invstd = Tensor::empty({C}), scale = Tensor::empty({C}), shift = Tensor::empty({C});
-  if (batch_stats) {
-    COMAC_CHECK(d.count() > 0, "conv2d_bn_relu_input: batch statistics of an empty input ", x.shape().str());
-    Tensor var = Tensor::empty({C});
-    k::bn_relu_stats(mean.data(), var.data(), x.value().data(), d);
-    for (int64_t c = 0; c < C; ++c) invstd[c] = 1.0f / std::sqrt(var[c] + args.eps);
-    if (args.mode == NormMode::Train)
-      k::batch_norm_update_running(running_mean.data(), running_var.data(), mean.data(), var.data(), C, d.count(),
-                                   args.momentum);
-  } else {
-    mean.copy_from(running_mean);
-    for (int64_t c = 0; c < C; ++c) invstd[c] = 1.0f / std::sqrt(running_var[c] + args.eps);
-  }
+  norm_mean_invstd(mean, invstd, running_mean, running_var, args, d, x.shape(), "conv2d_bn_relu_input",
+                   [&](float* m, float* v) { k::bn_relu_stats(m, v, x.value().data(), d); });
   k::bn_relu_scale_shift(scale.data(), shift.data(), mean.data(), invstd.data(), data_or_null(gamma),
                          data_or_null(beta), C);
   const k::ConvInputPreop pre{scale.data(), shift.data(), ca};

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "autograd/ops/norm_stats.h"
 #include "autograd/tape.h"
 #include "kernels/batch_norm.h"
 
@@ -21,18 +22,8 @@ Var batch_norm(const Var& x, const Var& gamma, const Var& beta, Tensor& running_
   check_shape(running_var, {C}, "batch_norm running_var");
   const bool batch_stats = args.mode != NormMode::Eval;
   Tensor mean = Tensor::empty({C}), invstd = Tensor::empty({C});
-  if (batch_stats) {
-    COMAC_CHECK(d.count() > 0, "batch_norm: batch statistics of an empty input ", x.shape().str());
-    Tensor var = Tensor::empty({C});
-    k::batch_norm_stats(mean.data(), var.data(), x.value().data(), d);
-    for (int64_t c = 0; c < C; ++c) invstd[c] = 1.0f / std::sqrt(var[c] + args.eps);
-    if (args.mode == NormMode::Train)
-      k::batch_norm_update_running(running_mean.data(), running_var.data(), mean.data(), var.data(), C, d.count(),
-                                   args.momentum);
-  } else {
-    mean.copy_from(running_mean);
-    for (int64_t c = 0; c < C; ++c) invstd[c] = 1.0f / std::sqrt(running_var[c] + args.eps);
-  }
+  norm_mean_invstd(mean, invstd, running_mean, running_var, args, d, x.shape(), "batch_norm",
+                   [&](float* m, float* v) { k::batch_norm_stats(m, v, x.value().data(), d); });
   Tensor y = Tensor::empty(x.shape());
   k::batch_norm_apply(y.data(), x.value().data(), mean.data(), invstd.data(),
                       gamma.defined() ? gamma.value().data() : nullptr, beta.defined() ? beta.value().data() : nullptr,

@@ -7,24 +7,17 @@ counters and the machine's load as it was. Writes the merged JSON to --out.
 
 usage: run_nets_2d.py [--bin build/bin/bench_comac] [--reps 5] [--filter REGEX] [--out FILE]
 """
-import argparse, json, re, statistics, subprocess, time
+import argparse, json, os, re, statistics, subprocess, sys, time
 
 
-def busy_fraction(interval=1.0):
-    def read():
-        with open("/proc/stat") as f:
-            v = [int(x) for x in f.readline().split()[1:]]
-        return sum(v), v[3] + v[4]
-    t0, i0 = read()
-    time.sleep(interval)
-    t1, i1 = read()
-    return 1.0 - (i1 - i0) / max(t1 - t0, 1)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
+from bench_quiet import busy_fraction  # noqa: E402  (one reader of /proc/stat)
 
 
 def wait_idle(idle, max_wait):
-    start, b = time.time(), busy_fraction()
+    start, b = time.time(), busy_fraction(1.0)
     while b >= idle and time.time() - start < max_wait:
-        b = busy_fraction()
+        b = busy_fraction(1.0)
     return b, time.time() - start
 
 

@@ -395,8 +395,10 @@ json::Value run_json(const RunResult& r, const data::ClassSet& classes) {
 }
 
 std::string cost_table_markdown(const RunResult& r) {
-  std::string t = "| stage | ms/frame | share |\n|---|---|---|\n";
-  const double total = r.timer.total_ms();
+  // Shares of the wall-clock frame: stages may overlap (the 2D and 3D teachers side by side,
+  // the kernel maps inside the 3D stages), so they need not add up to 100%.
+  std::string t = "| stage | ms/frame | share of the frame |\n|---|---|---|\n";
+  const double total = r.ms_per_frame * static_cast<double>(r.frames);
   for (int i = 0; i < r.timer.size(); ++i) {
     const auto& s = r.timer.stage(i);
     char b[128];

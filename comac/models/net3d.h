@@ -28,6 +28,7 @@ class Net3D : public ag::Module {
   int64_t last_out_of_extent() const { return vox_.out_of_extent; }
   int64_t last_voxels() const { return vox_.num_voxels; }
   UNetSCN& backbone() { return scn_; }
+  const sparse::MapCache& maps() const { return maps_; }  // this frame's sites and kernel maps
 
  private:
   Net3DConfig cfg_;

@@ -13,20 +13,13 @@
 #include "kernels/conv2d.h"
 #include "kernels/conv_transpose2d.h"
 #include "tensor/error.h"
+#include "tests/support/error_text.h"
 #include "tests/support/test_support.h"
 
 using namespace comac;
 using namespace comac::ag;
 
 namespace {
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
 }  // namespace
 
 TEST(Gradcheck, Conv2dKernelSizesStridesPaddings) {
@@ -103,21 +96,21 @@ TEST(ConvOps, FrozenWeightTrainableBias) {
 
 TEST(ConvOps, ShapeErrorsNameTheShapes) {
   Var x(Tensor::zeros({1, 3, 8, 8})), w(Tensor::zeros({4, 2, 3, 3})), b(Tensor::zeros({5}));
-  EXPECT_NE(error_of([&] { conv2d(x, w, Var(), 1, 1); }).find("input [1, 3, 8, 8] has 3 channels, weight [4, 2, 3, 3]"),
+  EXPECT_NE(test::error_text([&] { conv2d(x, w, Var(), 1, 1); }).find("input [1, 3, 8, 8] has 3 channels, weight [4, 2, 3, 3]"),
             std::string::npos)
-      << error_of([&] { conv2d(x, w, Var(), 1, 1); });
+      << test::error_text([&] { conv2d(x, w, Var(), 1, 1); });
   Var w3(Tensor::zeros({4, 3, 3, 3}));
-  EXPECT_NE(error_of([&] { conv2d(x, w3, b, 1, 1); }).find("conv2d bias: shape [5], expected [4]"), std::string::npos);
-  EXPECT_NE(error_of([&] { conv2d(Var(Tensor::zeros({3, 8, 8})), w3, Var(), 1, 1); }).find("[3, 8, 8]"),
+  EXPECT_NE(test::error_text([&] { conv2d(x, w3, b, 1, 1); }).find("conv2d bias: shape [5], expected [4]"), std::string::npos);
+  EXPECT_NE(test::error_text([&] { conv2d(Var(Tensor::zeros({3, 8, 8})), w3, Var(), 1, 1); }).find("[3, 8, 8]"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { conv2d(x, w3, Var(), 0, 1); }).find("stride must be positive"), std::string::npos);
+  EXPECT_NE(test::error_text([&] { conv2d(x, w3, Var(), 0, 1); }).find("stride must be positive"), std::string::npos);
   Var big(Tensor::zeros({4, 3, 11, 11}));
-  EXPECT_NE(error_of([&] { conv2d(x, big, Var(), 1, 1); }).find("kernel larger than the padded input"),
+  EXPECT_NE(test::error_text([&] { conv2d(x, big, Var(), 1, 1); }).find("kernel larger than the padded input"),
             std::string::npos);
   Var wt(Tensor::zeros({3, 4, 3, 3}));
-  EXPECT_NE(error_of([&] { conv_transpose2d(x, wt, Var()); }).find("[3, 4, 3, 3]"), std::string::npos);
+  EXPECT_NE(test::error_text([&] { conv_transpose2d(x, wt, Var()); }).find("[3, 4, 3, 3]"), std::string::npos);
   Var wt2(Tensor::zeros({2, 4, 2, 2}));
-  EXPECT_NE(error_of([&] { conv_transpose2d(x, wt2, Var()); }).find("has 3 channels"), std::string::npos);
+  EXPECT_NE(test::error_text([&] { conv_transpose2d(x, wt2, Var()); }).find("has 3 channels"), std::string::npos);
 }
 
 // PyTorch's default: kaiming_uniform(a = sqrt(5)) gives bound 1/sqrt(fan_in) for weight and bias,

@@ -14,20 +14,13 @@
 #include "comac/util/file_bytes.h"
 #include "comac/util/json.h"
 #include "tensor/error.h"
+#include "tests/support/error_text.h"
 #include "tests/support/test_support.h"
 
 using namespace comac;
 namespace fs = std::filesystem;
 
 namespace {
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 // The embedded preset's JSON with one key of one section replaced.
 json::Value preset_with(const std::string& section, const std::string& key, json::Value v) {
@@ -67,7 +60,7 @@ std::string checkpoint_with_tensor(const std::string& name, uint8_t dtype, std::
 TEST(FuzzRegressions, JsonNestingIsBoundedNotAStackOverflow) {
   // 100000 '[' recursed once per level and overflowed the stack.
   std::string deep(100000, '[');
-  std::string e = error_of([&] { json::parse(deep, "deep.json"); });
+  std::string e = test::error_text([&] { json::parse(deep, "deep.json"); });
   EXPECT_NE(e.find("deep.json:1:257"), std::string::npos) << e;
   EXPECT_NE(e.find("nested deeper than 256"), std::string::npos) << e;
   // 256 levels are still fine.
@@ -80,7 +73,7 @@ TEST(FuzzRegressions, JsonUnicodeEscapesAreStrict) {
   // and "\u 12x" were read by stoul's lax rules.
   for (const char* bad : {R"("\uZZZZ")", R"("\u-001")", R"("\u 12x")", R"("\u12")", R"("\ud800")",
                           R"("\ud800\u0041")", R"("\udc00")"}) {
-    std::string e = error_of([&] { json::parse(bad, "u.json"); });
+    std::string e = test::error_text([&] { json::parse(bad, "u.json"); });
     EXPECT_NE(e.find("u.json:1:"), std::string::npos) << bad << ": " << e;
   }
   // A surrogate pair is one code point: U+1F600 is F0 9F 98 80 in UTF-8; U+00E9 is C3 A9.
@@ -92,7 +85,7 @@ TEST(FuzzRegressions, JsonNumbersFollowTheGrammar) {
   // strtod took "-nan", "-inf", hex and leading zeros: a NaN learning rate parsed as a number.
   for (const char* bad : {"-nan", "-inf", "-infinity", "0x10", "-0x1p3", "01", "1.", ".5", "-", "1e", "1e+",
                           "+1", "1e999", "-1e999"}) {
-    std::string e = error_of([&] { json::parse(bad, "n.json"); });
+    std::string e = test::error_text([&] { json::parse(bad, "n.json"); });
     EXPECT_NE(e.find("n.json:1:"), std::string::npos) << bad << ": " << e;
   }
   EXPECT_EQ(json::parse("-0.5e-3").as_number(), -0.0005);
@@ -133,7 +126,7 @@ TEST(FuzzRegressions, PresetNumbersOutsideTheirFieldAreErrorsNotCasts) {
   };
   for (const Case& c : cases) {
     json::Value doc = preset_with(c.section, c.key, c.value);
-    std::string e = error_of([&] { models::parse_preset(doc, "p.json"); });
+    std::string e = test::error_text([&] { models::parse_preset(doc, "p.json"); });
     EXPECT_NE(e.find("p.json"), std::string::npos) << c.key << ": " << e;
     EXPECT_NE(e.find(c.expect), std::string::npos) << c.key << ": " << e;
   }
@@ -152,15 +145,15 @@ TEST(FuzzRegressions, PresetFloatFieldsReadBackAfterWriting) {
 TEST(FuzzRegressions, CheckpointShapeIsBoundedByTheBytesLeft) {
   // Dimensions below 2^40 each passed, so [2^39, 2^39] overflowed the element count (UB) and
   // [2^30, 4] allocated 16 GB before noticing the file held 0 data bytes.
-  std::string e = error_of([&] {
+  std::string e = test::error_text([&] {
     ag::Checkpoint::parse(checkpoint_with_tensor("w", 0, {int64_t{1} << 39, int64_t{1} << 39}, 0), "ovf.ckpt");
   });
   EXPECT_NE(e.find("ovf.ckpt: tensor 'w'"), std::string::npos) << e;
   EXPECT_NE(e.find("bytes left"), std::string::npos) << e;
-  e = error_of([&] { ag::Checkpoint::parse(checkpoint_with_tensor("w", 1, {int64_t{1} << 30, 4}, 16), "big.ckpt"); });
+  e = test::error_text([&] { ag::Checkpoint::parse(checkpoint_with_tensor("w", 1, {int64_t{1} << 30, 4}, 16), "big.ckpt"); });
   EXPECT_NE(e.find("big.ckpt: tensor 'w'"), std::string::npos) << e;
   // A zero-sized dimension does not license huge others (views multiply partial products).
-  e = error_of([&] { ag::Checkpoint::parse(checkpoint_with_tensor("z", 0, {0, int64_t{1} << 39, int64_t{1} << 39}, 0), "z.ckpt"); });
+  e = test::error_text([&] { ag::Checkpoint::parse(checkpoint_with_tensor("z", 0, {0, int64_t{1} << 39, int64_t{1} << 39}, 0), "z.ckpt"); });
   EXPECT_NE(e.find("z.ckpt: tensor 'z' with size 549755813888 in dimension 2 is too large"), std::string::npos) << e;
   // The right sizes read: a [2, 3] float tensor with its 24 bytes, and an empty [0, 5] one.
   ag::Checkpoint ck = ag::Checkpoint::parse(checkpoint_with_tensor("w", 0, {2, 3}, 24), "ok.ckpt");
@@ -178,7 +171,7 @@ TEST(FuzzRegressions, CheckpointNamesAndKeysAppearOnce) {
   put_pod<uint8_t>(first, 1);
   put_pod<int64_t>(first, 1);
   first.append(4, '\0');
-  std::string e = error_of([&] { ag::Checkpoint::parse(checkpoint_with_tensor("w", 1, {1}, 8, first), "dup.ckpt"); });
+  std::string e = test::error_text([&] { ag::Checkpoint::parse(checkpoint_with_tensor("w", 1, {1}, 8, first), "dup.ckpt"); });
   EXPECT_NE(e.find("dup.ckpt: tensor 'w' appears twice"), std::string::npos) << e;
   // Metadata keys likewise (the second overwrote the first).
   std::string s = "COMACCKP";
@@ -193,7 +186,7 @@ TEST(FuzzRegressions, CheckpointNamesAndKeysAppearOnce) {
   }
   put_pod<uint64_t>(s, 0);
   put_pod<uint64_t>(s, ag::checksum64(s.data(), s.size()));
-  e = error_of([&] { ag::Checkpoint::parse(s, "meta.ckpt"); });
+  e = test::error_text([&] { ag::Checkpoint::parse(s, "meta.ckpt"); });
   EXPECT_NE(e.find("meta.ckpt: metadata key 'key' appears twice"), std::string::npos) << e;
 }
 

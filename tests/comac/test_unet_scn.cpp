@@ -65,6 +65,7 @@ TEST(UNetSCN, ShapesParametersAndStructure) {
   EXPECT_EQ(f.shape(), (Shape{3000, 16}));
   EXPECT_EQ(net.head(f).shape(), (Shape{3000, 10}));
   for (int l = 0; l < 7; ++l) EXPECT_EQ(net.maps().builds(l).subm, 1) << "level " << l;
+  EXPECT_GT(net.maps().build_ms(), 0.0);  // the cost table's kernel-map stage
   tape().reset();
 }
 

@@ -234,6 +234,7 @@ void ComacMethod::teachers(const data::Frame& f, TeacherOut* t) {
 FrameResult ComacMethod::step(const data::Frame& f) {
   frames_++;
   if (f.num_points() == 0) return empty_result(f);  // nothing in view: nothing to predict or learn
+  const double maps_before = map_build_ms();
   const int64_t n = f.num_points();
   FrameResult r;
   // Steps 1-3: teacher raw + views, iMPA, per modality.
@@ -342,7 +343,14 @@ FrameResult ComacMethod::step(const data::Frame& f) {
     ag::ema_update(*teacher_.net3d, *student_.net3d, static_cast<float>(s_.lambda_s));
   }
   (void)all_finite;
+  // Part of the 3D stages above, shown apart: the 3D kernel maps of the raw cloud, each rotated
+  // view and the student's forward.
+  timer_.add("3D kernel maps (within the 3D stages)", map_build_ms() - maps_before);
   return r;
+}
+
+double ComacMethod::map_build_ms() {
+  return teacher_.net3d->maps().build_ms() + student_.net3d->maps().build_ms();
 }
 
 void ComacMethod::save_state(ag::Checkpoint& ck) const {

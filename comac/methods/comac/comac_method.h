@@ -51,6 +51,7 @@ class ComacMethod : public Method {
   void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
   void update_queues(int m, const Tensor& anchors, const IntTensor& cls, const IntTensor& counts, bool restore);
   FrameResult empty_result(const data::Frame& f) const;
+  double map_build_ms();  // both 3D nets' map-building time so far
 
   ComacSettings s_;
   models::SourceModel student_, teacher_;

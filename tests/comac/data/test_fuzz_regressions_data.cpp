@@ -16,6 +16,7 @@
 #include "comac/data/kitti/scan_files.h"
 #include "comac/data/stream_config.h"
 #include "tensor/error.h"
+#include "tests/support/error_text.h"
 #include "tests/support/test_support.h"
 
 using namespace comac;
@@ -23,14 +24,6 @@ using namespace comac::data;
 namespace fs = std::filesystem;
 
 namespace {
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 void put_be32(std::string& s, uint32_t v) {
   for (int k = 3; k >= 0; --k) s += static_cast<char>((v >> (8 * k)) & 0xFF);
@@ -60,10 +53,10 @@ const unsigned char* bytes(const std::string& s) { return reinterpret_cast<const
 TEST(FuzzRegressions, AFolderIsNotAScan) {
   // fopen + ftell on a folder reports 2^63 - 1 bytes: the reader allocated that (std::bad_alloc).
   const std::string dir = test::temp_dir("fuzz-folder");
-  std::string e = error_of([&] { kitti::read_velodyne(dir); });
+  std::string e = test::error_text([&] { kitti::read_velodyne(dir); });
   EXPECT_NE(e.find("not a regular file"), std::string::npos) << e;
   EXPECT_NE(e.find(dir), std::string::npos) << e;
-  e = error_of([&] { read_png_image(dir); });
+  e = test::error_text([&] { read_png_image(dir); });
   EXPECT_NE(e.find("not a regular file"), std::string::npos) << e;
   fs::remove_all(dir);
 }
@@ -71,19 +64,19 @@ TEST(FuzzRegressions, AFolderIsNotAScan) {
 TEST(FuzzRegressions, PngHeaderLargerThanItsBytesIsRejectedBeforeAllocating) {
   // 100000 x 100000 RGB would be a 30 GB output buffer for a 60-byte file.
   const std::string huge = png_claiming(100000, 100000);
-  std::string e = error_of([&] { decode_png_rgb8(bytes(huge), huge.size(), "huge.png"); });
+  std::string e = test::error_text([&] { decode_png_rgb8(bytes(huge), huge.size(), "huge.png"); });
   EXPECT_NE(e.find("huge.png"), std::string::npos) << e;
   EXPECT_NE(e.find("100000 x 100000"), std::string::npos) << e;
   EXPECT_NE(e.find("limit"), std::string::npos) << e;
   // Within the pixel limit, but more rows than 60 bytes can inflate to (1032:1 at most).
   const std::string tall = png_claiming(4000, 4000);
-  e = error_of([&] { decode_png_gray16(bytes(tall), tall.size(), "tall.png"); });
+  e = test::error_text([&] { decode_png_gray16(bytes(tall), tall.size(), "tall.png"); });
   EXPECT_NE(e.find("can hold"), std::string::npos) << e;
-  e = error_of([&] { decode_png_rgb8(bytes(tall), tall.size(), "tall.png"); });
+  e = test::error_text([&] { decode_png_rgb8(bytes(tall), tall.size(), "tall.png"); });
   EXPECT_NE(e.find("can hold"), std::string::npos) << e;
   // A small header with the same empty data is a corrupt-data error from libpng, not a size one.
   const std::string small = png_claiming(3, 2);
-  e = error_of([&] { decode_png_rgb8(bytes(small), small.size(), "small.png"); });
+  e = test::error_text([&] { decode_png_rgb8(bytes(small), small.size(), "small.png"); });
   EXPECT_NE(e.find("small.png: corrupt image data"), std::string::npos) << e;
 }
 
@@ -108,14 +101,14 @@ TEST(FuzzRegressions, HighlyCompressibleImagesStillRead) {
 
 TEST(FuzzRegressions, ScanAndLabelsFromMemoryNameTheirSource) {
   float pts[8] = {5, 0, 0, 0.1f, 6, 1, INFINITY, 0.2f};
-  std::string e = error_of([&] { kitti::parse_velodyne(reinterpret_cast<unsigned char*>(pts), 32, "mem.bin"); });
+  std::string e = test::error_text([&] { kitti::parse_velodyne(reinterpret_cast<unsigned char*>(pts), 32, "mem.bin"); });
   EXPECT_NE(e.find("velodyne scan mem.bin: point 1"), std::string::npos) << e;
-  e = error_of([&] { kitti::parse_velodyne(reinterpret_cast<unsigned char*>(pts), 31, "mem.bin"); });
+  e = test::error_text([&] { kitti::parse_velodyne(reinterpret_cast<unsigned char*>(pts), 31, "mem.bin"); });
   EXPECT_NE(e.find("31 bytes"), std::string::npos) << e;
   uint32_t labels[3] = {40, 10 | (5u << 16), 72};
   std::vector<uint32_t> ids = kitti::parse_labels(reinterpret_cast<unsigned char*>(labels), 12, 3, "mem.label");
   EXPECT_EQ(ids, (std::vector<uint32_t>{40, 10, 72}));  // the instance id (high 16 bits) dropped
-  e = error_of([&] { kitti::parse_labels(reinterpret_cast<unsigned char*>(labels), 12, 2, "mem.label"); });
+  e = test::error_text([&] { kitti::parse_labels(reinterpret_cast<unsigned char*>(labels), 12, 2, "mem.label"); });
   EXPECT_NE(e.find("mem.label: 3 labels for a scan of 2 points"), std::string::npos) << e;
 }
 
@@ -125,7 +118,7 @@ TEST(FuzzRegressions, CalibNulByteInsideALineIsAnError) {
   std::string text = "P2: 1 2 3 4 5 6 7 8 9 10 11 12\nTr: 1 2 3 4 5 6";
   text += '\0';
   text += " 7 8 9 10 11 12\n";
-  std::string e = error_of([&] { kitti::CalibFile::parse(text, "nul.txt"); });
+  std::string e = test::error_text([&] { kitti::CalibFile::parse(text, "nul.txt"); });
   EXPECT_NE(e.find("nul.txt:2"), std::string::npos) << e;
   EXPECT_NE(e.find("not a finite number"), std::string::npos) << e;
   // The same file without the NUL reads, with every number.
@@ -137,10 +130,10 @@ TEST(FuzzRegressions, CalibNulByteInsideALineIsAnError) {
 TEST(FuzzRegressions, StreamConfigIntegersDoNotWrap) {
   // 4294967297 = 2^32 + 1 was cast to int: part=2^32+1/2^32+1 became part 1 of 1, and
   // lidar_beams=2^32+2 became 2 beams.
-  std::string e = error_of([&] { parse_stream_config("sequence a part=4294967297/4294967297\n", "wrap.txt"); });
+  std::string e = test::error_text([&] { parse_stream_config("sequence a part=4294967297/4294967297\n", "wrap.txt"); });
   EXPECT_NE(e.find("wrap.txt:1"), std::string::npos) << e;
   EXPECT_NE(e.find("part=4294967297"), std::string::npos) << e;
-  e = error_of([&] { parse_stream_config("sequence a lidar_beams=4294967298\n", "wrap.txt"); });
+  e = test::error_text([&] { parse_stream_config("sequence a lidar_beams=4294967298\n", "wrap.txt"); });
   EXPECT_NE(e.find("lidar_beams=4294967298 is outside 2..256"), std::string::npos) << e;
   StreamConfig ok = parse_stream_config("sequence a part=2/3 lidar_beams=256\n", "ok.txt");
   EXPECT_EQ(ok.sequences[0].part, 2);

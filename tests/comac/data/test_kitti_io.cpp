@@ -17,6 +17,7 @@
 #include "comac/data/kitti/scan_files.h"
 #include "comac/data/kitti/semantic_kitti.h"
 #include "comac/data/stream.h"
+#include "tests/support/error_text.h"
 #include "tests/support/test_support.h"
 
 using namespace comac;
@@ -25,14 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 void write_bytes(const std::string& path, const void* data, size_t n) {
   std::ofstream f(path, std::ios::binary);
   f.write(static_cast<const char*>(data), static_cast<std::streamsize>(n));
@@ -160,10 +153,10 @@ TEST(Files, PngAndLabelPngRoundTrip) {
   write_png_gray16(dir + "/l.png", g);
   Gray16Image gb = read_png_gray16(dir + "/l.png");
   EXPECT_EQ(gb.values, g.values);
-  EXPECT_NE(error_of([&] { read_png_gray16(dir + "/a.png"); }).find("16-bit"), std::string::npos);
+  EXPECT_NE(test::error_text([&] { read_png_gray16(dir + "/a.png"); }).find("16-bit"), std::string::npos);
   Tensor bad = img.clone();
   bad[3] = 1.5f;
-  EXPECT_NE(error_of([&] { write_png_image(dir + "/b.png", bad); }).find("outside [0, 1]"), std::string::npos);
+  EXPECT_NE(test::error_text([&] { write_png_image(dir + "/b.png", bad); }).find("outside [0, 1]"), std::string::npos);
   fs::remove_all(dir);
 }
 
@@ -195,10 +188,10 @@ TEST(BadInput, TruncatedVelodyneScan) {
   const std::string dir = test::temp_dir("bad-bin");
   float v[5] = {1, 2, 3, 0.5f, 7};
   write_bytes(dir + "/000000.bin", v, 17);
-  std::string e = error_of([&] { kitti::read_velodyne(dir + "/000000.bin"); });
+  std::string e = test::error_text([&] { kitti::read_velodyne(dir + "/000000.bin"); });
   EXPECT_NE(e.find(dir + "/000000.bin"), std::string::npos) << e;
   EXPECT_NE(e.find("multiple of 16"), std::string::npos) << e;
-  e = error_of([&] { kitti::read_velodyne(dir + "/missing.bin"); });
+  e = test::error_text([&] { kitti::read_velodyne(dir + "/missing.bin"); });
   EXPECT_NE(e.find("missing.bin"), std::string::npos) << e;
   fs::remove_all(dir);
 }
@@ -207,12 +200,12 @@ TEST(BadInput, NanCoordinates) {
   const std::string dir = test::temp_dir("bad-nan");
   float v[8] = {1, 2, 3, 0.5f, 4, NAN, 1, 0.2f};
   write_bytes(dir + "/000000.bin", v, sizeof(v));
-  std::string e = error_of([&] { kitti::read_velodyne(dir + "/000000.bin"); });
+  std::string e = test::error_text([&] { kitti::read_velodyne(dir + "/000000.bin"); });
   EXPECT_NE(e.find("000000.bin"), std::string::npos) << e;
   EXPECT_NE(e.find("point 1"), std::string::npos) << e;
   std::vector<kitti::ProjectedPoint> out;
   kitti::Mat34 P = {700, 0, 300, 0, 0, 700, 100, 0, 0, 0, 1, 0};
-  e = error_of([&] { kitti::project_points(out, v, 2, 4, P, 200, 600, "cloud.bin"); });
+  e = test::error_text([&] { kitti::project_points(out, v, 2, 4, P, 200, 600, "cloud.bin"); });
   EXPECT_NE(e.find("cloud.bin: point 1"), std::string::npos) << e;
   fs::remove_all(dir);
 }
@@ -221,7 +214,7 @@ TEST(BadInput, LabelCountMismatch) {
   const std::string dir = test::temp_dir("bad-label");
   uint32_t l[3] = {40, 40, 10};
   write_bytes(dir + "/000000.label", l, sizeof(l));
-  std::string e = error_of([&] { kitti::read_labels(dir + "/000000.label", 4); });
+  std::string e = test::error_text([&] { kitti::read_labels(dir + "/000000.label", 4); });
   EXPECT_NE(e.find("000000.label"), std::string::npos) << e;
   EXPECT_NE(e.find("3 labels"), std::string::npos) << e;
   EXPECT_NE(e.find("4 points"), std::string::npos) << e;
@@ -234,7 +227,7 @@ TEST(BadInput, LabelCountMismatch) {
   write_bytes(dir + "/seq/labels/000000.label", l, sizeof(l));
   kitti::SemanticKittiSequence seq(dir + "/seq", s2s_classes());
   Frame f;
-  e = error_of([&] { seq.load(0, f); });
+  e = test::error_text([&] { seq.load(0, f); });
   EXPECT_NE(e.find("labels/000000.label"), std::string::npos) << e;
   fs::remove_all(dir);
 }
@@ -242,29 +235,29 @@ TEST(BadInput, LabelCountMismatch) {
 TEST(BadInput, CalibrationKeysAndLines) {
   const std::string dir = test::temp_dir("bad-calib");
   write_text(dir + "/no_tr.txt", "P0: 1 2 3 4 5 6 7 8 9 10 11 12\nP2: 1 2 3 4 5 6 7 8 9 10 11 12\n");
-  std::string e = error_of([&] { kitti::read_odometry_calib(dir + "/no_tr.txt"); });
+  std::string e = test::error_text([&] { kitti::read_odometry_calib(dir + "/no_tr.txt"); });
   EXPECT_NE(e.find("no_tr.txt"), std::string::npos) << e;
   EXPECT_NE(e.find("missing key Tr"), std::string::npos) << e;
   write_text(dir + "/short.txt", "P2: 1 2 3\nTr: 1 2 3 4 5 6 7 8 9 10 11 12\n");
-  e = error_of([&] { kitti::read_odometry_calib(dir + "/short.txt"); });
+  e = test::error_text([&] { kitti::read_odometry_calib(dir + "/short.txt"); });
   EXPECT_NE(e.find("key P2 has 3 numbers"), std::string::npos) << e;
   write_text(dir + "/garbage.txt", "P2: 1 2 3 4 5 6 7 8 9 10 11 12\nTr: 1 2 x 4\n");
-  e = error_of([&] { kitti::read_odometry_calib(dir + "/garbage.txt"); });
+  e = test::error_text([&] { kitti::read_odometry_calib(dir + "/garbage.txt"); });
   EXPECT_NE(e.find("garbage.txt:2"), std::string::npos) << e;
   write_text(dir + "/obj.txt", "P2: 1 2 3 4 5 6 7 8 9 10 11 12\nTr_velo_to_cam: 1 2 3 4 5 6 7 8 9 10 11 12\n");
-  e = error_of([&] { kitti::read_object_calib(dir + "/obj.txt"); });
+  e = test::error_text([&] { kitti::read_object_calib(dir + "/obj.txt"); });
   EXPECT_NE(e.find("missing key R0_rect"), std::string::npos) << e;
-  e = error_of([&] { kitti::read_odometry_calib(dir + "/none.txt"); });
+  e = test::error_text([&] { kitti::read_odometry_calib(dir + "/none.txt"); });
   EXPECT_NE(e.find("none.txt"), std::string::npos) << e;
   fs::remove_all(dir);
 }
 
 TEST(BadInput, UnreadableAndCorruptPng) {
   const std::string dir = test::temp_dir("bad-png");
-  std::string e = error_of([&] { read_png_image(dir + "/absent.png"); });
+  std::string e = test::error_text([&] { read_png_image(dir + "/absent.png"); });
   EXPECT_NE(e.find("absent.png"), std::string::npos) << e;
   write_text(dir + "/text.png", "this is not a png file at all, just text");
-  e = error_of([&] { read_png_image(dir + "/text.png"); });
+  e = test::error_text([&] { read_png_image(dir + "/text.png"); });
   EXPECT_NE(e.find("text.png"), std::string::npos) << e;
   // A real PNG cut in the middle of its image data.
   Tensor img = Tensor::empty({3, 64, 64});
@@ -272,7 +265,7 @@ TEST(BadInput, UnreadableAndCorruptPng) {
   write_png_image(dir + "/full.png", img);
   std::vector<unsigned char> bytes = kitti::read_file_bytes(dir + "/full.png", "png");
   write_bytes(dir + "/cut.png", bytes.data(), bytes.size() / 2);
-  e = error_of([&] { read_png_image(dir + "/cut.png"); });
+  e = test::error_text([&] { read_png_image(dir + "/cut.png"); });
   EXPECT_NE(e.find("cut.png"), std::string::npos) << e;
   // Through the object-layout reader: the error names the image.
   fs::create_directories(dir + "/obj/calib");
@@ -285,7 +278,7 @@ TEST(BadInput, UnreadableAndCorruptPng) {
   write_bytes(dir + "/obj/velodyne/000000.bin", pts, sizeof(pts));
   write_bytes(dir + "/obj/image_2/000000.png", bytes.data(), bytes.size() / 3);
   Frame f;
-  e = error_of([&] { kitti::load_kitti_object_frame(dir + "/obj", 0, f); });
+  e = test::error_text([&] { kitti::load_kitti_object_frame(dir + "/obj", 0, f); });
   EXPECT_NE(e.find("image_2/000000.png"), std::string::npos) << e;
   fs::remove_all(dir);
 }

@@ -3,6 +3,7 @@
 #include "comac/data/sim/conditions.h"
 #include "comac/data/stream.h"
 #include "comac/data/stream_config.h"
+#include "tests/support/error_text.h"
 
 using namespace comac;
 using namespace comac::data;
@@ -12,14 +13,6 @@ std::vector<std::string> names(const StreamConfig& c) {
   std::vector<std::string> v;
   for (auto& s : c.sequences) v.push_back(s.name);
   return v;
-}
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 }  // namespace
 
@@ -76,16 +69,16 @@ TEST(StreamConfig, TextRoundTrip) {
 }
 
 TEST(StreamConfig, ErrorsNameTheLine) {
-  std::string e = error_of([] { parse_stream_config("stream x\nsequence a seed=1\nsequence b sede=2\n", "cfg.txt"); });
+  std::string e = test::error_text([] { parse_stream_config("stream x\nsequence a seed=1\nsequence b sede=2\n", "cfg.txt"); });
   EXPECT_NE(e.find("cfg.txt:3"), std::string::npos) << e;
   EXPECT_NE(e.find("sede"), std::string::npos) << e;
-  e = error_of([] { parse_stream_config("sequence a frames=0\n", "c"); });
+  e = test::error_text([] { parse_stream_config("sequence a frames=0\n", "c"); });
   EXPECT_NE(e.find("c:1"), std::string::npos) << e;
-  e = error_of([] { parse_stream_config("sequence a\nsequence a\n", "c"); });
+  e = test::error_text([] { parse_stream_config("sequence a\nsequence a\n", "c"); });
   EXPECT_NE(e.find("twice"), std::string::npos) << e;
-  e = error_of([] { parse_stream_config("# nothing\n", "empty.cfg"); });
+  e = test::error_text([] { parse_stream_config("# nothing\n", "empty.cfg"); });
   EXPECT_NE(e.find("no sequence"), std::string::npos) << e;
-  e = error_of([] { parse_stream_config("image 480by302\nsequence a\n", "c"); });
+  e = test::error_text([] { parse_stream_config("image 480by302\nsequence a\n", "c"); });
   EXPECT_NE(e.find("c:1"), std::string::npos) << e;
 }
 
@@ -117,7 +110,7 @@ TEST(Conditions, ComposeAcrossGroupsInAnyOrder) {
   Condition d = make_condition("");
   EXPECT_EQ(d.weather.rain, 0.0f);
   EXPECT_GT(d.light.sun_intensity, 0.0f);
-  std::string e = error_of([] { make_condition("night+snowstorm"); });
+  std::string e = test::error_text([] { make_condition("night+snowstorm"); });
   EXPECT_NE(e.find("snowstorm"), std::string::npos) << e;
 }
 
@@ -134,6 +127,6 @@ TEST(StreamConfig, LidarOverrides) {
   StreamConfig back = parse_stream_config(to_text(c), "c");
   EXPECT_EQ(back.sequences[0].lidar_range, 60.0f);
   EXPECT_EQ(back.sequences[0].lidar_bottom, -20.0f);
-  std::string e = error_of([] { parse_stream_config("sequence a lidar_beams=1\n", "c"); });
+  std::string e = test::error_text([] { parse_stream_config("sequence a lidar_beams=1\n", "c"); });
   EXPECT_NE(e.find("lidar_beams"), std::string::npos) << e;
 }
