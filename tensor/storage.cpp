@@ -49,19 +49,14 @@ void* StoragePool::allocate(size_t bytes, size_t* capacity) {
   int idx = class_index(cap);
   {
     std::lock_guard<std::mutex> lock(mu_);
-    // An empty class borrows a cached block of one of the next four classes (at most twice
-    // the size): when the frames' sizes drift, the blocks the pool already holds serve them
-    // instead of new ones from the system (memory stays flat over a long run).
-    size_t c = cap;
-    for (int j = idx, k = 0; idx >= 0 && j < kClasses && k <= 4; ++j, ++k, c = size_class(c + 1)) {
-      if (!free_[j]) continue;
-      void* block = free_[j];
-      free_[j] = *static_cast<void**>(block);
-      st_.bytes_cached -= c;
-      st_.bytes_in_use += c;
+    if (idx >= 0 && free_[idx]) {
+      void* block = free_[idx];
+      free_[idx] = *static_cast<void**>(block);
+      st_.bytes_cached -= cap;
+      st_.bytes_in_use += cap;
       if (st_.bytes_in_use > st_.peak_in_use) st_.peak_in_use = st_.bytes_in_use;
       st_.reuses++;
-      *capacity = c;
+      *capacity = cap;
       return block;
     }
   }

@@ -118,27 +118,3 @@ TEST(StoragePool, TrimKeepsAccountsAndSmallSlabs) {
   Tensor d = Tensor::empty({5});
   EXPECT_EQ(StoragePool::global().stats().os_allocations, before);
 }
-
-// A request whose class has no cached block takes one of the next classes' cached blocks (up
-// to twice its size) instead of a new one from the system; too large a block is not taken.
-TEST(StoragePool, EmptyClassBorrowsTheNextClassesBlocks) {
-  StoragePool& pool = StoragePool::global();
-  pool.trim();
-  const size_t big = 3u << 20;  // 3 MiB: above the small-block slabs
-  size_t cap_big = 0, cap = 0;
-  void* b = pool.allocate(big, &cap_big);
-  pool.release(b, cap_big);
-  const uint64_t before = pool.stats().os_allocations;
-  const size_t smaller = StoragePool::size_class(big) - (big / 4);  // a class or two below
-  ASSERT_LT(StoragePool::size_class(smaller), cap_big);
-  void* s = pool.allocate(smaller, &cap);
-  EXPECT_EQ(s, b);
-  EXPECT_EQ(cap, cap_big);  // its own capacity: released into its own class
-  EXPECT_EQ(pool.stats().os_allocations, before);
-  pool.release(s, cap);
-  void* t = pool.allocate(big / 4, &cap);  // a quarter: more than four classes below
-  EXPECT_NE(t, b);
-  EXPECT_EQ(pool.stats().os_allocations, before + 1);
-  pool.release(t, cap);
-  pool.trim();
-}
