@@ -7,7 +7,9 @@
 #include "autograd/optim/optimizer.h"
 #include "autograd/tape.h"
 #include "bench/common/bench_frames.h"
+#include "comac/models/preset.h"
 #include "comac/models/unet_scn.h"
+#include "tensor/storage.h"
 #include "tensor/threads.h"
 
 using namespace comac;
@@ -92,3 +94,37 @@ static void BM_UNetSCNTrainStep(benchmark::State& state) {
   state.counters["parameters"] = static_cast<double>(net.num_parameters());
 }
 BENCHMARK(BM_UNetSCNTrainStep)->ArgNames({"frame", "threads"})->ArgsProduct({{0, 1, 2}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The embedded preset's UNetSCN (m = 8, 5 levels, 10 cm voxels) on the real KITTI frame:
+// forward under no-grad (the teacher) and a training step (the student), with the pool's
+// peak (what the process holds for tensors) over the timed loop. Args: step (0 forward,
+// 1 training step), threads.
+static void BM_UNetSCNEmbedded(benchmark::State& state) {
+  const bench::BenchFrame& f = bench::bench_frame(1);
+  Rng rng(1);
+  models::UNetSCNConfig cfg = models::load_preset("embedded").net3d.scn;
+  cfg.voxelize.shift_to_min = f.shift_to_min;
+  models::UNetSCN net(cfg, rng);
+  ag::Adam opt(net.parameters());
+  setup(state, f);
+  const bool train = state.range(0) != 0;
+  auto run = [&] {
+    if (train) {
+      opt.zero_grad();
+      ag::Var out = net.forward(f.points);
+      ag::tape().backward(ag::mean(out));
+      opt.step();
+    } else {
+      ag::NoGradGuard g;
+      ag::Var out = net.forward(f.points);
+      benchmark::DoNotOptimize(out.value().data());
+    }
+    ag::tape().reset();
+  };
+  for (int warm = 0; warm < 2; ++warm) run();
+  StoragePool::global().reset_peak();
+  for (auto _ : state) run();
+  counters(state, net, train ? 3.0 : 1.0);
+  state.counters["pool_peak_MB"] = static_cast<double>(StoragePool::global().stats().peak_bytes) / 1048576.0;
+}
+BENCHMARK(BM_UNetSCNEmbedded)->ArgNames({"step", "threads"})->ArgsProduct({{0, 1}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
