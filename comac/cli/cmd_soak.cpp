@@ -25,11 +25,13 @@ int cmd_soak(int argc, char** argv) {
       .option("warmup", "100", "frames before the steady state is measured")
       .option("window", "500", "frames per ms/frame window")
       .option("json", "", "write the figures to this file (default: runs/soak.json)")
+      .option("set", "", "settings overrides, e.g. comac.lr=1e-4")
       .option("threads", "", "threads (default: COMAC_THREADS or 2)");
   if (!args.parse(argc, argv)) return 0;
   if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
   const std::string ckpt = args.get("ckpt").empty() ? "runs/embedded/source.ckpt" : args.get("ckpt");
   models::SourceModel src = load_source_for_adapt(ckpt);
+  apply_overrides(src.preset.adapt, args.get("set"));
   const int64_t total = args.get_int("frames"), warmup = args.get_int("warmup"), window = args.get_int("window");
   COMAC_CHECK(total > warmup && warmup >= 1 && window >= 1, "comac soak: need frames > warmup >= 1 and window >= 1");
   data::Stream stream = target_stream(src.preset, args.get("bench"), false, 0);
