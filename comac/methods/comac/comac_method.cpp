@@ -194,9 +194,9 @@ FrameResult ComacMethod::predict(const data::Frame& f) {
 // thread-local tape and arenas, a locked storage pool. With two or more threads they can run
 // side by side, one thread each, their kernels serial inside (nested regions are inactive),
 // instead of in turn over a team of two whose small regions spend much of their time forking
-// and joining. That pays when the two sides cost about the same (the embedded preset: 82 vs
-// 119 ms a frame); when one side dominates (the paper preset's 2D teacher is ten times its 3D
-// one) it would leave that side one thread. So the first frames run in turn and are timed,
+// and joining. That pays when the two sides cost about the same (the embedded preset); when
+// one side dominates (the paper preset's 2D teacher is ten times its 3D one) it would leave
+// that side one thread. So the first frames run in turn and are timed,
 // and the sides run concurrently from then on if the smaller takes at least half the larger.
 // The results are the same bits either way: no kernel's result depends on its thread count.
 void ComacMethod::teachers(const data::Frame& f, TeacherOut* t) {
