@@ -17,6 +17,12 @@ ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f
   return o;
 }
 
+ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f, StageTimer& timer,
+                                const char* stage) {
+  StageTimer::Scope sc(timer, stage);
+  return forward_modalities(model, f);
+}
+
 void set_probabilities(FrameResult& r, const ModalOutputs& o) {
   if (o.present[k2D]) r.prob2d = eval::softmax_rows(o.logits(k2D).value());
   if (o.present[k3D]) r.prob3d = eval::softmax_rows(o.logits(k3D).value());

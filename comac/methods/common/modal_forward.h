@@ -15,6 +15,9 @@ struct ModalOutputs {
 
 // With gradients where the parameters take them (the caller sets NoGradGuard for inference).
 ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f);
+// The same, its wall-clock time added to `timer` as `stage`.
+ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f, StageTimer& timer,
+                                const char* stage);
 // Softmax of each present modality's logits into r.prob2d / r.prob3d.
 void set_probabilities(FrameResult& r, const ModalOutputs& o);
 // A model's prediction of a frame with no adaptation (no gradients recorded); empty frames

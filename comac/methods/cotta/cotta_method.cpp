@@ -102,11 +102,7 @@ FrameResult CottaMethod::step(const data::Frame& f) {
   if (f.num_points() == 0) return empty_result(K);
   frames_++;
   FrameResult r = predict(f);
-  ModalOutputs so;
-  {
-    StageTimer::Scope sc(timer_, "student forward");
-    so = forward_modalities(ts_.student.model, f);
-  }
+  ModalOutputs so = forward_modalities(ts_.student.model, f, timer_, "student forward");
   ag::Var loss[2];
   for (int m = 0; m < 2; ++m)
     if (so.present[m]) loss[m] = ag::soft_cross_entropy(so.logits(m), m == k2D ? r.prob2d : r.prob3d);

@@ -127,11 +127,7 @@ FrameResult EataMethod::step(const data::Frame& f) {
       accumulate_fisher(f);
   }
   FrameResult r;
-  ModalOutputs o;
-  {
-    StageTimer::Scope sc(timer_, "forward");
-    o = forward_modalities(m_.model, f);
-  }
+  ModalOutputs o = forward_modalities(m_.model, f, timer_, "forward");
   set_probabilities(r, o);
   ag::Var loss[2];
   {

@@ -50,11 +50,7 @@ FrameResult LameMethod::predict(const data::Frame& f) {
   const int64_t K = model_.preset.net2d.classes;
   if (f.num_points() == 0) return empty_result(K);
   ag::NoGradGuard ng;
-  ModalOutputs o;
-  {
-    StageTimer::Scope sc(timer_, "forward");
-    o = forward_modalities(model_, f);
-  }
+  ModalOutputs o = forward_modalities(model_, f, timer_, "forward");
   if (s_.affinity == "knn") {
     StageTimer::Scope sc(timer_, "affinity");
     search_.build(graph_, f.points, s_.k, s_.knn_cell);

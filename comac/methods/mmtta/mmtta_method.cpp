@@ -52,17 +52,13 @@ FrameResult MmttaMethod::step(const data::Frame& f) {
   if (f.num_points() == 0) return empty_result(K);
   frames_++;
   FrameResult r;
-  ModalOutputs slow, fast;
+  ModalOutputs slow;
   {
-    StageTimer::Scope sc(timer_, "slow forward");
     ag::NoGradGuard ng;
-    slow = forward_modalities(ts_.teacher, f);
+    slow = forward_modalities(ts_.teacher, f, timer_, "slow forward");
   }
   set_probabilities(r, slow);
-  {
-    StageTimer::Scope sc(timer_, "fast forward");
-    fast = forward_modalities(ts_.student.model, f);
-  }
+  ModalOutputs fast = forward_modalities(ts_.student.model, f, timer_, "fast forward");
   ag::Var loss[2];
   {
     StageTimer::Scope sc(timer_, "pseudo-labels");

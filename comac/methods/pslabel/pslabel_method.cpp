@@ -55,11 +55,7 @@ FrameResult PslabelMethod::step(const data::Frame& f) {
     ag::NoGradGuard ng;
     set_probabilities(r, forward_modalities(ts_.teacher, f));
   }
-  ModalOutputs so;
-  {
-    StageTimer::Scope sc(timer_, "student forward");
-    so = forward_modalities(ts_.student.model, f);
-  }
+  ModalOutputs so = forward_modalities(ts_.student.model, f, timer_, "student forward");
   if (!ema) set_probabilities(r, so);
   ag::Var loss[2];
   {

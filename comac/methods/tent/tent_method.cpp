@@ -35,11 +35,7 @@ FrameResult TentMethod::step(const data::Frame& f) {
   const int64_t K = m_.model.preset.net2d.classes;
   if (f.num_points() == 0) return empty_result(K);
   FrameResult r;
-  ModalOutputs o;
-  {
-    StageTimer::Scope sc(timer_, "forward");
-    o = forward_modalities(m_.model, f);
-  }
+  ModalOutputs o = forward_modalities(m_.model, f, timer_, "forward");
   set_probabilities(r, o);
   ag::Var loss[2];
   {
