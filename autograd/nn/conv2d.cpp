@@ -41,6 +41,13 @@ Var Conv2d::forward_bn_relu_input(BatchNorm& bn, const Var& x, const Var& skip) 
                               bias.defined() ? bias.var() : Var(), stride, pad);
 }
 
+Var Conv2d::forward_bn_relu_input_at(BatchNorm& bn, const Var& x, const Var& skip, const IntTensor& pixels) {
+  COMAC_CHECK(stride == 1, "Conv2d::forward_bn_relu_input_at: stride ", stride, ", only stride 1 reads out at pixels");
+  return conv2d_bn_relu_input_at(skip, x, bn.gamma.var(), bn.beta.var(), bn.running_mean, bn.running_var,
+                                 {.mode = bn.norm_mode(), .momentum = bn.momentum, .eps = bn.eps}, weight.var(),
+                                 bias.defined() ? bias.var() : Var(), pixels, pad);
+}
+
 ConvTranspose2d::ConvTranspose2d(int64_t ci, int64_t co, bool has_bias, Rng& rng) {
   COMAC_CHECK(ci >= 1 && co >= 1, "ConvTranspose2d(", ci, " -> ", co, "): channel counts must be positive");
   init_conv_params(weight, bias, {ci, co, 2, 2}, co * 4, co, has_bias, rng);

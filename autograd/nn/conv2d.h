@@ -18,6 +18,8 @@ class Conv2d : public Module {
   // forward(concat(skip, relu(bn(x)))) (skip optional) without storing relu(bn(x))
   // (autograd/ops/conv_bn_relu.h); bn's mode and running statistics as bn.forward.
   Var forward_bn_relu_input(BatchNorm& bn, const Var& x, const Var& skip = Var());
+  // The same at the given output pixels only ([M, 2] row, col) -> [M, co]; stride 1.
+  Var forward_bn_relu_input_at(BatchNorm& bn, const Var& x, const Var& skip, const IntTensor& pixels);
   Parameter weight, bias;     // [co, ci, k, k], [co] (undefined without bias)
   int64_t stride, pad;
 };

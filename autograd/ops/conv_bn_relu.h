@@ -14,4 +14,11 @@ Var conv2d_bn_relu_input(const Var& skip, const Var& x, const Var& gamma, const 
                          Tensor& running_var, const BatchNormArgs& args, const Var& w, const Var& bias,
                          int64_t stride = 1, int64_t pad = 1);
 
+// The same conv (stride 1) evaluated only at the pixels [M, 2] (int32 row, col inside the map)
+// -> [M, Co] (kernels/conv2d_at.h): the UNet's last conv, read out at the LiDAR points only.
+// The batch norm's statistics are still those of the whole map x.
+Var conv2d_bn_relu_input_at(const Var& skip, const Var& x, const Var& gamma, const Var& beta, Tensor& running_mean,
+                            Tensor& running_var, const BatchNormArgs& args, const Var& w, const Var& bias,
+                            const IntTensor& pixels, int64_t pad = 1);
+
 }  // namespace comac::ag

@@ -4,7 +4,7 @@
 // networks are freshly initialised (cost does not depend on the weights) with source
 // statistics taken from their own features, so no checkpoint is needed. Each stage of the
 // method's timer is a counter (ms per frame); the frame total is the iteration time.
-// Args: preset (0 embedded, 1 paper), threads.
+// Args: preset (0 embedded, 1 paper), threads, teacher_jobs (below).
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -63,9 +63,12 @@ static void BM_ComacFrame(benchmark::State& state) {
   set_num_threads(static_cast<int>(state.range(1)));
   FrameSetup& s = frame_setup(static_cast<int>(state.range(0)));
   const json::Value& adapt = s.source.preset.adapt;
-  const json::Value settings = adapt.is_object() && adapt.has("comac") ? adapt.at("comac") : json::Value();
+  json::Value settings = adapt.is_object() && adapt.has("comac") ? adapt.at("comac") : json::Value::object();
+  const char* teachers[3] = {"off", "on", "auto"};
+  settings["teachers"] = teachers[state.range(2)];
   auto method = methods::make_method("comac", s.source, settings, 1);
-  for (int i = 0; i < 2; ++i) method->step(s.frames[i % kFrames]);  // warm: queues, pools, arenas
+  // warm: queues, pools, arenas, and "auto"'s four trial frames
+  for (int i = 0; i < 5; ++i) method->step(s.frames[i % kFrames]);
   method->timer().clear();
   int64_t n = 0;
   for (auto _ : state) {
@@ -79,9 +82,16 @@ static void BM_ComacFrame(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(s.frames[0].num_points());
   state.SetLabel(s.source.preset.name);
 }
+// teacher_jobs: the comac.teachers setting, 0 off (teacher forwards in turn over the team),
+// 1 on (as jobs, one thread each), 2 auto (the preset default: tried, then the faster kept).
 BENCHMARK(BM_ComacFrame)
-    ->ArgNames({"preset", "threads"})
-    ->ArgsProduct({{0, 1}, {1, 2}})
+    ->ArgNames({"preset", "threads", "teacher_jobs"})
+    ->Apply([](benchmark::internal::Benchmark* b) {
+      for (int preset : {0, 1}) {
+        b->Args({preset, 1, 0});  // one thread: the three are the same
+        for (int jobs : {0, 1, 2}) b->Args({preset, 2, jobs});
+      }
+    })
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
-    ->MinTime(2.0);
+    ->MinTime(8.0);

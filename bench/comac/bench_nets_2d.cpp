@@ -80,6 +80,14 @@ double forward_flops(const models::UNetResNetConfig& c, int64_t H, int64_t W) {
   return f;
 }
 
+// What the read-out at the points saves: the last conv over the full padded map, less the
+// same conv at kPoints pixels.
+double last_conv_flops_saved(const models::UNetResNetConfig& c, int64_t H, int64_t W) {
+  const double h = static_cast<double>((H + 15) / 16 * 16), w = static_cast<double>((W + 15) / 16 * 16);
+  const double per_px = 2.0 * 2 * c.widths[0] * c.widths[0] * 9;
+  return per_px * (h * w - kPoints);
+}
+
 // Sum over the thread arenas of their capacity (kernel scratch, kept like the pool's blocks)
 // or of the chunks they took from the system.
 double arena_sum(bool capacity) {
@@ -129,17 +137,18 @@ struct Bench {
     for (ag::Parameter* p : head.parameters()) params.push_back(p);
     adam = std::make_unique<ag::Adam>(params, ag::AdamOptions{.lr = 1.25e-5f});
   }
+  bool at_points = false;  // the last conv at the points only (what Net2D runs), or the full map
+  ag::Var features() { return at_points ? net.forward_at(image, pixels) : ag::gather_pixels(net.forward(image), pixels); }
   void forward() {
     ag::NoGradGuard ng;
     net.set_training(false);
-    ag::Var f = net.forward(image);
+    ag::Var f = features();
     benchmark::DoNotOptimize(f.value().data());
   }
   double adam_s = 0, zero_s = 0;  // optimizer time, accumulated (the profile reports it)
   void step() {
     net.set_training(true);
-    ag::Var f = net.forward(image);
-    ag::Var loss = ag::mean(head.forward(ag::gather_pixels(f, pixels)));
+    ag::Var loss = ag::mean(head.forward(features()));
     ag::tape().backward(loss);
     const auto t0 = std::chrono::steady_clock::now();
     adam->step();
@@ -156,6 +165,7 @@ void run(benchmark::State& state, bool train) {
   set_num_threads(static_cast<int>(state.range(1)));
   reset_memory_marks();
   Bench b(c);
+  b.at_points = state.range(2) != 0;
   // Warm: pool, arenas, Adam moments (two passes: the second settles the pool's free lists).
   // Between frames the thread arenas are reset, as a frame loop does: the chunks they grew in
   // the first frame become one chunk of their high water.
@@ -170,7 +180,8 @@ void run(benchmark::State& state, bool train) {
     reset_thread_arenas();
   }
   const PoolStats ps = StoragePool::global().stats();
-  const double fl = forward_flops(c.cfg, c.h, c.w);
+  double fl = forward_flops(c.cfg, c.h, c.w);
+  if (b.at_points) fl -= last_conv_flops_saved(c.cfg, c.h, c.w);
   state.SetLabel(c.name);
   state.counters["fwd_GFLOP"] = fl * 1e-9;
   state.counters["GFLOP/s"] = benchmark::Counter(fl * (train ? 3.0 : 1.0), benchmark::Counter::kIsIterationInvariantRate);
@@ -182,16 +193,18 @@ void run(benchmark::State& state, bool train) {
   state.counters["pool_os_allocs"] =
       static_cast<double>(ps.os_allocations - os0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));
   state.counters["threads"] = static_cast<double>(state.range(1));
+  state.counters["at_points"] = b.at_points ? 1.0 : 0.0;
 }
 
 }  // namespace
 
-// args: case (0 = UNetResNet34 302x480, 1 = narrow 151x240), threads
+// args: case (0 = UNetResNet34 302x480, 1 = narrow 151x240), threads, at_points (1: the last
+// conv at the 20k points only, as Net2D runs it; 0: the full map, then the read-out).
 static void BM_UNet2D_Forward(benchmark::State& state) { run(state, false); }
 static void BM_UNet2D_TrainStep(benchmark::State& state) { run(state, true); }
-BENCHMARK(BM_UNet2D_Forward)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {1, 2}})
+BENCHMARK(BM_UNet2D_Forward)->ArgNames({"net", "threads", "at_points"})->ArgsProduct({{0, 1}, {1, 2}, {0, 1}})
     ->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_UNet2D_TrainStep)->ArgNames({"net", "threads"})->ArgsProduct({{0, 1}, {1, 2}})
+BENCHMARK(BM_UNet2D_TrainStep)->ArgNames({"net", "threads", "at_points"})->ArgsProduct({{0, 1}, {1, 2}, {0, 1}})
     ->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // Per op family: forward and backward ms per training step (forward ops under the op profiler
@@ -200,6 +213,7 @@ static void BM_UNet2D_Profile(benchmark::State& state) {
   const NetCase& c = kCases[state.range(0)];
   set_num_threads(static_cast<int>(state.range(1)));
   Bench b(c);
+  b.at_points = true;  // as Net2D runs it
   b.step();
   b.step();
   ag::OpProfile prof;

@@ -1,6 +1,5 @@
 #include "comac/models/net2d.h"
 
-#include "autograd/ops/gather.h"
 
 namespace comac::models {
 
@@ -25,8 +24,7 @@ NetOutput Net2D::forward(const Tensor& image, const IntTensor& pixels) {
   }
   NetOutput out;
   // The map is the padded size; pixels index its top-left H x W part, which is the image.
-  ag::Var map = unet_.forward(img);
-  out.features = ag::gather_pixels(map, pixels);
+  out.features = unet_.forward_at(img, pixels);
   out.logits = head_.forward(out.features);
   if (head2_) out.logits2 = head2_->forward(out.features);
   return out;

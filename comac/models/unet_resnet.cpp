@@ -82,7 +82,7 @@ UNetResNet::UNetResNet(const UNetResNetConfig& cfg, Rng& rng)
   }
 }
 
-ag::Var UNetResNet::forward(const Tensor& image) {
+UNetResNet::LastInputs UNetResNet::forward_to_last(const Tensor& image) {
   COMAC_CHECK(image.dim() == 4 && image.size(0) == 1 && image.size(1) == 3, "UNetResNet: image shape ",
               image.shape().str(), ", expected [1, 3, H, W]");
   COMAC_CHECK(image.size(2) >= 1 && image.size(3) >= 1, "UNetResNet: empty image ", image.shape().str());
@@ -95,14 +95,24 @@ ag::Var UNetResNet::forward(const Tensor& image) {
     if (s >= 2 && cfg_.dropout > 0.0f) x = ag::dropout(x, cfg_.dropout, dropout_rng_, training());
     if (s < 3) e[s + 1] = x;
   }
-  for (int s = 3; s >= 0; --s) {
+  for (int s = 3; s >= 1; --s) {
     DecoderStage& d = dec_[s];
     // conv(concat(skip, relu(bn(up(x))))): neither the concatenation nor the BN + ReLU of the
     // transposed conv is ever stored.
     x = d.conv->forward_bn_relu_input(*d.up_bn, d.up->forward(x), e[s]);
-    if (d.conv_bn) x = d.conv_bn->forward_relu(x);
+    x = d.conv_bn->forward_relu(x);
   }
-  return x;
+  return {e[0], dec_[0].up->forward(x)};
+}
+
+ag::Var UNetResNet::forward(const Tensor& image) {
+  LastInputs in = forward_to_last(image);
+  return dec_[0].conv->forward_bn_relu_input(*dec_[0].up_bn, in.up, in.skip);
+}
+
+ag::Var UNetResNet::forward_at(const Tensor& image, const IntTensor& pixels) {
+  LastInputs in = forward_to_last(image);
+  return dec_[0].conv->forward_bn_relu_input_at(*dec_[0].up_bn, in.up, in.skip, pixels);
 }
 
 Tensor pad_to_multiple(const Tensor& image, int64_t m) {

@@ -47,6 +47,11 @@ class UNetResNet : public ag::Module {
   // image [1, 3, H, W] (a constant) -> features [1, w0, Hp, Wp], Hp, Wp the padded size
   // (multiples of 16). Pixel (r, c) of the image is pixel (r, c) of the map.
   ag::Var forward(const Tensor& image);
+  // The features at the given pixels of the padded map only ([M, 2] row, col) -> [M, w0]: the
+  // same values as gathering forward()'s map there (up to float summation order), but the last
+  // conv, full resolution and 2 w0 -> w0 channels (~17% of UNetResNet34's forward FLOPs), runs
+  // at those pixels alone (kernels/conv2d_at.h). What Net2D uses.
+  ag::Var forward_at(const Tensor& image, const IntTensor& pixels);
   const UNetResNetConfig& config() const { return cfg_; }
   // Per-frame dropout draws come from this generator (part of the saved state).
   Rng& dropout_rng() { return dropout_rng_; }
@@ -58,6 +63,11 @@ class UNetResNet : public ag::Module {
     std::unique_ptr<ag::Conv2d> conv;
     std::unique_ptr<ag::BatchNorm> conv_bn;  // null for the last stage
   };
+  // Everything up to the last decoder stage's conv; returns that conv's two inputs.
+  struct LastInputs {
+    ag::Var skip, up;
+  };
+  LastInputs forward_to_last(const Tensor& image);
   UNetResNetConfig cfg_;
   ag::Conv2d conv1_;
   ag::BatchNorm bn1_;

@@ -174,30 +174,39 @@ TEST(ComacMethod, StateRoundTripContinuesBitIdentically) {
   EXPECT_TRUE(test::bitwise_equal(a.queues(0).features(), b.queues(0).features()));
 }
 
-// At two threads the 2D and the 3D teacher run concurrently, one thread each; at one thread in
+// At two threads the teacher forwards (3D side, 2D raw, each 2D view) run as jobs, one thread
+// each ("on"), or the first frames try both ways and keep the faster ("auto"); at one thread in
 // turn. Predictions (which, after the first frame, depend on every update before), losses and
-// pseudo-labels must be the same bits either way.
+// pseudo-labels must be the same bits every way.
 TEST(ComacMethod, OneAndTwoThreadsGiveTheSameBits) {
   models::SourceModel src = test::tiny_source(6);
-  std::vector<FrameResult> runs[2];
-  for (int threads = 1; threads <= 2; ++threads) {
-    set_num_threads(threads);
+  struct Run {
+    int threads;
+    const char* teachers;
+  };
+  const Run runs_of[3] = {{1, "off"}, {2, "on"}, {2, "auto"}};
+  constexpr int kFrames = 6;  // "auto" tries in turn, as jobs, in turn, as jobs, then decides
+  std::vector<FrameResult> runs[3];
+  for (int r = 0; r < 3; ++r) {
+    set_num_threads(runs_of[r].threads);
     ComacSettings s = small_settings();
-    s.teachers = threads == 2 ? "on" : "off";
+    ASSERT_GE(s.resize.size(), 2u);
+    s.teachers = runs_of[r].teachers;
     ComacMethod m(src, s, 11);
     Rng rng(5);
-    for (int it = 0; it < 4; ++it) {
-      FrameResult r = m.step(test::random_frame(rng));
+    for (int it = 0; it < kFrames; ++it) {
+      FrameResult fr = m.step(test::random_frame(rng));
       ag::tape().reset();
-      runs[threads - 1].push_back(r);
+      runs[r].push_back(fr);
     }
   }
   set_num_threads(1);
-  for (int it = 0; it < 4; ++it) {
-    const FrameResult &a = runs[0][it], &b = runs[1][it];
-    EXPECT_TRUE(test::bitwise_equal(a.prob2d, b.prob2d)) << "frame " << it;
-    EXPECT_TRUE(test::bitwise_equal(a.prob3d, b.prob3d)) << "frame " << it;
-    EXPECT_EQ(a.loss, b.loss) << "frame " << it;
-    for (int64_t i = 0; i < a.pseudo_label.numel(); ++i) ASSERT_EQ(a.pseudo_label[i], b.pseudo_label[i]);
-  }
+  for (int r = 1; r < 3; ++r)
+    for (int it = 0; it < kFrames; ++it) {
+      const FrameResult &a = runs[0][it], &b = runs[r][it];
+      EXPECT_TRUE(test::bitwise_equal(a.prob2d, b.prob2d)) << runs_of[r].teachers << " frame " << it;
+      EXPECT_TRUE(test::bitwise_equal(a.prob3d, b.prob3d)) << runs_of[r].teachers << " frame " << it;
+      EXPECT_EQ(a.loss, b.loss) << runs_of[r].teachers << " frame " << it;
+      for (int64_t i = 0; i < a.pseudo_label.numel(); ++i) ASSERT_EQ(a.pseudo_label[i], b.pseudo_label[i]);
+    }
 }

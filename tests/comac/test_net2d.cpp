@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "autograd/ops/basic.h"
+#include "autograd/ops/gather.h"
 #include "autograd/ops/softmax.h"
 #include "autograd/optim/optimizer.h"
 #include "autograd/tape.h"
@@ -71,4 +72,31 @@ TEST(Net2D, ShortTrainingLowersTheLoss) {
     opt.step();
   }
   EXPECT_LT(last, 0.5 * first);
+}
+
+// The per-point read-out (the last conv at the pixels only) against the full map gathered at
+// them: the same features and the same gradient for every parameter, in training mode (batch
+// statistics, so the batch norms see the whole map either way). Two nets from one seed.
+TEST(Net2D, ReadOutAtPixelsMatchesTheFullMapGathered) {
+  models::UNetResNetConfig cfg{{8, 16, 16, 16}, {1, 1, 1, 1}, 0.0f};
+  Rng r1(5), r2(5), rng(6);
+  models::UNetResNet a(cfg, r1), b(cfg, r2);
+  Tensor img = test::random_tensor({1, 3, 37, 45}, rng, 0, 1);  // padded to 48 x 48
+  IntTensor px = IntTensor::empty({300, 2});
+  for (int64_t m = 0; m < 300; ++m) {
+    px[2 * m] = static_cast<int32_t>(m == 0 ? 36 : rng.below(37));
+    px[2 * m + 1] = static_cast<int32_t>(m == 0 ? 44 : rng.below(45));
+  }
+  Tensor seed = test::random_tensor({300, 8}, rng);
+  ag::Var fa = a.forward_at(img, px);
+  ag::tape().backward(fa, seed);
+  ag::Var fb = ag::gather_pixels(b.forward(img), px);
+  ag::tape().backward(fb, seed);
+  EXPECT_LE(test::max_scaled_error(fa.value(), fb.value(), 1e-5, 1e-4), 1.0);
+  auto pa = a.named_parameters(), pb = b.named_parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (size_t i = 0; i < pa.size(); ++i) {
+    ASSERT_TRUE(pa[i].param->has_grad()) << pa[i].name;
+    EXPECT_LE(test::max_scaled_error(pa[i].param->grad(), pb[i].param->grad(), 1e-4, 1e-3), 1.0) << pa[i].name;
+  }
 }

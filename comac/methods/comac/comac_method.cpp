@@ -63,6 +63,12 @@ ComacMethod::ComacMethod(const models::SourceModel& source, const ComacSettings&
   for (auto* p : student_.net2d->parameters(group)) params.push_back(p);
   for (auto* p : student_.net3d->parameters(group)) params.push_back(p);
   opt_ = std::make_unique<ag::Adam>(params, ag::AdamOptions{.lr = static_cast<float>(s_.lr)});
+  fw_[k2D].views.resize(s_.resize.size());
+  fw_[k3D].views.resize(s_.rotate.size());
+  order2d_.push_back(-1);  // the 2D jobs: raw, then the views by decreasing size
+  for (size_t v = 0; v < s_.resize.size(); ++v) order2d_.push_back(static_cast<int>(v));
+  std::stable_sort(order2d_.begin() + 1, order2d_.end(), [&](int a, int b) { return s_.resize[a] > s_.resize[b]; });
+  job_error_.resize(order2d_.size() + 1);
 
   // Pseudo-source banks (eq. 2): N_q draws per class from N(mu_src, sigma_src), which also
   // initialise the queues (Q_0 = Z_src); the first centroids are their means.
@@ -115,48 +121,57 @@ void ComacMethod::impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_au
                      k_aug.data(), n, K_, mode);
 }
 
-ComacMethod::TeacherOut ComacMethod::teacher(int m, const data::Frame& f, StageTimer& timer) {
+models::NetOutput ComacMethod::teacher_forward(int m, int v, const data::Frame& f) {
+  ag::NoGradGuard ng;  // per thread: the jobs run on the team's threads
+  if (m == k2D) {
+    if (v < 0) return teacher_.net2d->forward(f.image, f.pixels);
+    ImageView iv = resized_view(f.image, f.pixels, s_.resize[v]);
+    return teacher_.net2d->forward(iv.image, iv.pixels);
+  }
+  return teacher_.net3d->forward(v < 0 ? f.points : rotated_points(f.points, s_.rotate[v]));
+}
+
+void ComacMethod::teacher_job(int j, const data::Frame& f, StageTimer& timer) {
+  if (j == 0) {
+    {
+      StageTimer::Scope sc(timer, "teacher 3D raw");
+      fw_[k3D].raw = teacher_forward(k3D, -1, f);
+    }
+    StageTimer::Scope sc(timer, "teacher 3D views");
+    for (size_t v = 0; v < s_.rotate.size(); ++v) fw_[k3D].views[v] = teacher_forward(k3D, static_cast<int>(v), f);
+    return;
+  }
+  const int v = order2d_[j - 1];
+  StageTimer::Scope sc(timer, v < 0 ? "teacher 2D raw" : "teacher 2D views");
+  (v < 0 ? fw_[k2D].raw : fw_[k2D].views[v]) = teacher_forward(k2D, v, f);
+}
+
+ComacMethod::TeacherOut ComacMethod::teacher_out(int m, const data::Frame& f) {
   TeacherOut t;
   if (m == k2D && !f.image.defined()) return t;  // no camera: the 2D modality is absent
-  ag::NoGradGuard ng;
-  const int64_t n = f.num_points();
-  models::NetOutput raw;
-  {
-    StageTimer::Scope sc(timer, m == k2D ? "teacher 2D raw" : "teacher 3D raw");
-    raw = m == k2D ? teacher_.net2d->forward(f.image, f.pixels) : teacher_.net3d->forward(f.points);
-  }
+  const Forwards& fw = fw_[m];
+  const int64_t n = f.num_points(), F = fw.raw.features.size(1);
   t.present = true;
-  t.prob = eval::softmax_rows(raw.logits.value());
-  t.p = s_.use_logits ? raw.logits.value().clone() : t.prob;
-  const int64_t F = raw.features.size(1);
-  // eq. 4 and the mean of the views' normalised features.
+  t.prob = eval::softmax_rows(fw.raw.logits.value());
+  t.p = s_.use_logits ? fw.raw.logits.value().clone() : t.prob;
+  // eq. 4 and the mean of the views' normalised features, summed in view order.
   Tensor p_sum = Tensor::zeros({n, K_}), z_sum = Tensor::zeros({n, F});
-  const size_t views = m == k2D ? s_.resize.size() : s_.rotate.size();
-  {
-    StageTimer::Scope sc(timer, m == k2D ? "teacher 2D views" : "teacher 3D views");
-    for (size_t v = 0; v < views; ++v) {
-      models::NetOutput o;
-      if (m == k2D) {
-        ImageView iv = resized_view(f.image, f.pixels, s_.resize[v]);
-        o = teacher_.net2d->forward(iv.image, iv.pixels);
-      } else {
-        o = teacher_.net3d->forward(rotated_points(f.points, s_.rotate[v]));
-      }
-      kernels::axpy(p_sum.data(), 1.0f, prediction(o.logits.value(), s_.use_logits).data(), p_sum.numel());
-      kernels::axpy(z_sum.data(), 1.0f, normalized(o.features.value()).data(), z_sum.numel());
-    }
+  for (const models::NetOutput& o : fw.views) {
+    kernels::axpy(p_sum.data(), 1.0f, prediction(o.logits.value(), s_.use_logits).data(), p_sum.numel());
+    kernels::axpy(z_sum.data(), 1.0f, normalized(o.features.value()).data(), z_sum.numel());
   }
-  StageTimer::Scope sc(timer, "iMPA + xMPF");
-  if (views == 0) {  // no views configured: the raw prediction stands in for the average
+  if (fw.views.empty()) {  // no views configured: the raw prediction stands in for the average
     t.p_aug = t.p;
-    z_sum = normalized(raw.features.value());
+    z_sum = normalized(fw.raw.features.value());
   } else {
-    const float inv = 1.0f / static_cast<float>(views);
+    const float inv = 1.0f / static_cast<float>(fw.views.size());
     kernels::scale_forward(p_sum.data(), p_sum.data(), inv, p_sum.numel());
     kernels::scale_forward(z_sum.data(), z_sum.data(), inv, z_sum.numel());
     t.p_aug = p_sum;
   }
-  impa(m, t, raw.features.value(), z_sum);
+  impa(m, t, fw.raw.features.value(), z_sum);
+  fw_[m].raw = models::NetOutput();  // released before the student's step
+  for (models::NetOutput& o : fw_[m].views) o = models::NetOutput();
   return t;
 }
 
@@ -190,45 +205,58 @@ FrameResult ComacMethod::predict(const data::Frame& f) {
   return r;
 }
 
-// The 2D and the 3D teacher (raw input, views, iMPA) are independent: their own networks, a
-// thread-local tape and arenas, a locked storage pool. With two or more threads they can run
-// side by side, one thread each, their kernels serial inside (nested regions are inactive),
-// instead of in turn over a team of two whose small regions spend much of their time forking
-// and joining. That pays when the two sides cost about the same (the embedded preset); when
-// one side dominates (the paper preset's 2D teacher is ten times its 3D one) it would leave
-// that side one thread. So the first frames run in turn and are timed,
-// and the sides run concurrently from then on if the smaller takes at least half the larger.
-// The results are the same bits either way: no kernel's result depends on its thread count.
+// The teacher forwards of a frame (3D raw and rotations; 2D raw and each resized view) are
+// independent: read-only networks (BN with batch statistics, no dropout), a thread-local tape
+// and arenas, a locked storage pool. With two or more threads they run as jobs over the team,
+// one thread each, their kernels serial inside (nested regions are inactive), instead of in
+// turn over the whole team: a UNetResNet34 forward runs at ~210 GFLOP/s on one core but ~170
+// per core on two (the smaller views scale worse still), and the 3D side's many small kernels
+// spend much of a team's time forking and joining. Job 0 is the whole 3D side (a Net3D call
+// keeps per-call state: its kernel-map cache), started first as the longest chain; then the 2D
+// raw forward and the views by decreasing size (longest first). With "auto" the first frames
+// try both ways (a warm-up each, then one timed each) and the faster is kept. Either way the
+// bits are the same: no kernel's result depends on its thread count, and the views are summed
+// in their order afterwards.
 void ComacMethod::teachers(const data::Frame& f, TeacherOut* t) {
-  constexpr int kTimedFrames = 2;  // the first is a warm-up (pools, arenas); the second decides
-  const bool both = f.image.defined() && num_threads() >= 2;
-  const bool side_by_side = s_.teachers == "on" || (s_.teachers == "auto" && timed_frames_ >= kTimedFrames && concurrent_);
-  if (!both || !side_by_side) {
-    double ms[2];
-    for (int m = 0; m < 2; ++m) {
-      const auto t0 = std::chrono::steady_clock::now();
-      t[m] = teacher(m, f, timer_);
-      ms[m] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const int jobs = 1 + (f.image.defined() ? 1 + static_cast<int>(s_.resize.size()) : 0);
+  const int threads = std::min({num_threads(), jobs, kMaxTeacherThreads});
+  bool pooled = threads >= 2 && s_.teachers == "on";
+  const bool trial = threads >= 2 && s_.teachers == "auto" && trial_frames_ < 4;
+  if (threads >= 2 && s_.teachers == "auto") pooled = trial ? (trial_frames_ % 2 == 1) : pooled_;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!pooled) {
+    for (int j = 0; j < jobs; ++j) teacher_job(j, f, timer_);
+  } else {
+#pragma omp parallel num_threads(threads)
+    {
+      StageTimer& timer = side_timer_[omp_get_thread_num()];
+#pragma omp for schedule(dynamic, 1)
+      for (int j = 0; j < jobs; ++j) {
+        try {
+          teacher_job(j, f, timer);
+        } catch (...) {
+          job_error_[j] = std::current_exception();  // an exception must not leave the parallel region
+        }
+      }
     }
-    if (both && s_.teachers == "auto" && timed_frames_ < kTimedFrames && ++timed_frames_ == kTimedFrames)
-      concurrent_ = std::min(ms[0], ms[1]) >= 0.5 * std::max(ms[0], ms[1]);
-    return;
-  }
-  std::exception_ptr error[2];
-#pragma omp parallel num_threads(2)
-  {
-    const int m = omp_get_thread_num();
-    try {
-      t[m] = teacher(m, f, side_timer_[m]);
-    } catch (...) {
-      error[m] = std::current_exception();  // an exception must not leave the parallel region
+    for (int i = 0; i < threads; ++i) {
+      timer_.merge(side_timer_[i]);  // the jobs overlap in wall-clock time
+      side_timer_[i].clear();
     }
+    for (int j = 0; j < jobs; ++j)
+      if (job_error_[j]) {
+        std::exception_ptr e = job_error_[j];
+        for (auto& je : job_error_) je = nullptr;
+        std::rethrow_exception(e);
+      }
   }
-  for (int m = 0; m < 2; ++m) {
-    if (error[m]) std::rethrow_exception(error[m]);
-    timer_.merge(side_timer_[m]);  // the two sides overlap in wall-clock time
-    side_timer_[m].clear();
+  if (trial) {
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (trial_frames_ >= 2) trial_ms_[trial_frames_ % 2] = ms;  // frames 0, 1 warm up
+    if (++trial_frames_ == 4) pooled_ = trial_ms_[1] < trial_ms_[0];
   }
+  StageTimer::Scope sc(timer_, "iMPA + xMPF");
+  for (int m = 0; m < 2; ++m) t[m] = teacher_out(m, f);
 }
 
 FrameResult ComacMethod::step(const data::Frame& f) {

@@ -7,7 +7,11 @@
 // (eq. 17); centroids = queue means. The prediction scored for a frame is made before its
 // update (I-Test).
 #pragma once
+#include <exception>
+#include <vector>
+
 #include "comac/methods/comac/comac_settings.h"
+#include "comac/models/net_output.h"
 #include "comac/methods/method.h"
 #include "autograd/optim/optimizer.h"
 #include "kernels/comac/class_queues.h"
@@ -46,8 +50,18 @@ class ComacMethod : public Method {
     Tensor w_hat;           // [N] xMPF's modality weight (eq. 8)
     bool present = false;
   };
-  TeacherOut teacher(int m, const data::Frame& f, StageTimer& timer);
-  void teachers(const data::Frame& f, TeacherOut* t);  // both modalities, concurrently when threads allow
+  // The networks' outputs a frame's teacher needs, per modality: raw input and each view.
+  struct Forwards {
+    models::NetOutput raw;
+    std::vector<models::NetOutput> views;
+  };
+  // One teacher forward: modality m, view v (-1: the raw input).
+  models::NetOutput teacher_forward(int m, int v, const data::Frame& f);
+  // Job j of a frame's teacher forwards into fw_ (see teachers()): 0 the 3D side, then 2D.
+  void teacher_job(int j, const data::Frame& f, StageTimer& timer);
+  // eq. 3-7 for modality m from fw_ (then released).
+  TeacherOut teacher_out(int m, const data::Frame& f);
+  void teachers(const data::Frame& f, TeacherOut* t);  // both modalities, as jobs when threads allow
   void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
   void update_queues(int m, const Tensor& anchors, const IntTensor& cls, const IntTensor& counts, bool restore);
   FrameResult empty_result(const data::Frame& f) const;
@@ -57,9 +71,14 @@ class ComacMethod : public Method {
   models::SourceModel student_, teacher_;
   std::unique_ptr<ag::Adam> opt_;
   Modality mod_[2];
-  StageTimer side_timer_[2];  // the concurrent teachers' stages, merged into timer_ after
-  int timed_frames_ = 0;      // frames whose teachers ran in turn and were timed (see teachers())
-  bool concurrent_ = false;   // the teachers run side by side from then on
+  static constexpr int kMaxTeacherThreads = 8;
+  Forwards fw_[2];
+  std::vector<int> order2d_;                       // the 2D jobs' views (-1: raw), longest first
+  std::vector<std::exception_ptr> job_error_;      // per teacher job
+  StageTimer side_timer_[kMaxTeacherThreads];      // the jobs' stages per thread, merged into timer_
+  int trial_frames_ = 0;                           // "auto": frames of the in-turn / pooled trial
+  double trial_ms_[2] = {0, 0};                    // their timed teacher phase: in turn, pooled
+  bool pooled_ = false;                            // the teacher jobs run over the team from then on
   Rng rng_;
   int64_t K_;
   int64_t frames_ = 0, restores_ = 0, enqueues_ = 0;

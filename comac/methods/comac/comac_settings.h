@@ -33,8 +33,9 @@ struct ComacSettings {
   bool renorm_centroids = false;
   bool renorm_source_samples = false;
   std::string predict = "teacher";  // 1.11.10: teacher | student | impa | xmpf
-  // Execution (not the method): the 2D and 3D teachers side by side on two threads, one each
-  // (on), in turn over every thread (off), or chosen from the first frames' timings (auto).
+  // Execution (not the method): the teacher forwards (3D side, 2D raw, each 2D view) as jobs
+  // over the threads, one thread each (on), in turn over every thread (off), or chosen from
+  // the first frames' timings (auto). The same bits either way.
   std::string teachers = "auto";
   // Ablations (Fig. 3, Table 3)
   bool raw_only = false, aug_only = false, no_impa = false, no_xmpf = false, no_update = false, no_restore = false;

@@ -1,0 +1,89 @@
+// UNetResNet34's last conv (concat of two 64-channel maps -> 64, 3x3, on the padded 304x480
+// map, BN + ReLU folded into the second input) evaluated at M LiDAR-point pixels only
+// (kernels/conv2d_at.h) against the same conv over the whole map (conv2d_cat, Winograd), per
+// pass: forward, input gradient, weight gradient; at 1 and 2 threads. Pixels uniformly random
+// (the worst case for locality; real frames come in scan order).
+// Names: BM_Conv2dAt<Pass>/points:<M>/threads:<t>; points:0 is the full-map conv.
+#include <benchmark/benchmark.h>
+
+#include "kernels/conv2d_at.h"
+#include "kernels/conv2d_cat.h"
+#include "tensor/random.h"
+#include "tensor/tensor.h"
+#include "tensor/threads.h"
+
+using namespace comac;
+using namespace comac::kernels;
+
+namespace {
+
+constexpr int64_t kC = 64, kH = 304, kW = 480;
+
+struct Setup {
+  Conv2dShape s{.N = 1, .Ci = 2 * kC, .H = kH, .W = kW, .Co = kC, .Kh = 3, .Kw = 3, .pad_h = 1, .pad_w = 1};
+  Tensor xa, xb, w, b, sc, sh, y, dy, dxa, dxb, dw, db;
+  IntTensor px;
+  int64_t M;
+  explicit Setup(int64_t points) : M(points) {
+    Rng rng(3);
+    auto filled = [&](const Shape& sh, float lo, float hi) {
+      Tensor t = Tensor::empty(sh);
+      for (int64_t i = 0; i < t.numel(); ++i) t[i] = rng.uniform(lo, hi);
+      return t;
+    };
+    xa = filled({kC, kH, kW}, -1, 1), xb = filled({kC, kH, kW}, -1, 1);
+    w = filled({kC, 2 * kC, 3, 3}, -0.1f, 0.1f), b = filled({kC}, -1, 1);
+    sc = filled({kC}, 0.5f, 2), sh = filled({kC}, -0.5f, 0.5f);
+    const int64_t rows = M > 0 ? M : kH * kW;
+    y = Tensor::empty({rows, kC}), dy = filled({rows, kC}, -1, 1);
+    dxa = Tensor::zeros({kC, kH, kW}), dxb = Tensor::zeros({kC, kH, kW});
+    dw = Tensor::zeros(w.shape()), db = Tensor::zeros({kC});
+    px = IntTensor::empty({std::max<int64_t>(M, 1), 2});
+    for (int64_t m = 0; m < M; ++m) {
+      px[2 * m] = static_cast<int32_t>(rng.below(kH));
+      px[2 * m + 1] = static_cast<int32_t>(rng.below(kW));
+    }
+  }
+  ConvInputPreop pre() const { return {sc.data(), sh.data(), kC}; }
+};
+
+void run(benchmark::State& state, int pass) {
+  set_num_threads(static_cast<int>(state.range(1)));
+  Setup u(state.range(0));
+  const Conv2dShape& s = u.s;
+  for (auto _ : state) {
+    if (u.M == 0) {
+      if (pass == 0) conv2d_forward_cat(u.y.data(), u.xa.data(), u.xb.data(), kC, u.w.data(), u.b.data(), s, u.pre());
+      if (pass == 1) conv2d_backward_input_cat(u.dxa.data(), u.dxb.data(), kC, u.dy.data(), u.w.data(), s);
+      if (pass == 2)
+        conv2d_backward_weight_cat(u.dw.data(), u.db.data(), u.dy.data(), u.xa.data(), u.xb.data(), kC, s, u.pre());
+    } else {
+      if (pass == 0)
+        conv2d_at_forward(u.y.data(), u.xa.data(), u.xb.data(), kC, u.w.data(), u.b.data(), u.px.data(), u.M, s,
+                          u.pre());
+      if (pass == 1)
+        conv2d_at_backward_input(u.dxa.data(), u.dxb.data(), kC, u.dy.data(), u.w.data(), u.px.data(), u.M, s);
+      if (pass == 2)
+        conv2d_at_backward_weight(u.dw.data(), u.db.data(), u.dy.data(), u.xa.data(), u.xb.data(), kC, u.px.data(),
+                                  u.M, s, u.pre());
+    }
+    benchmark::ClobberMemory();
+  }
+  const double px = u.M > 0 ? static_cast<double>(u.M) : static_cast<double>(kH * kW);
+  state.counters["GFLOP"] = 2.0 * px * s.Co * s.Ci * 9 * 1e-9;
+  state.counters["threads"] = static_cast<double>(state.range(1));
+}
+
+void args(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"points", "threads"})->ArgsProduct({{0, 8000, 20000}, {1, 2}})->UseRealTime()->Unit(
+      benchmark::kMillisecond);
+}
+
+}  // namespace
+
+static void BM_Conv2dAtForward(benchmark::State& state) { run(state, 0); }
+static void BM_Conv2dAtInputGrad(benchmark::State& state) { run(state, 1); }
+static void BM_Conv2dAtWeightGrad(benchmark::State& state) { run(state, 2); }
+BENCHMARK(BM_Conv2dAtForward)->Apply(args);
+BENCHMARK(BM_Conv2dAtInputGrad)->Apply(args);
+BENCHMARK(BM_Conv2dAtWeightGrad)->Apply(args);

@@ -1,0 +1,284 @@
+#include "kernels/conv2d_at.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "kernels/gemm.h"
+#include "tensor/arena.h"
+#include "tensor/error.h"
+#include "tensor/threads.h"
+
+namespace comac::kernels {
+
+namespace {
+constexpr int64_t kBlock = 64;    // points per im2col block (its rows stay in L2)
+constexpr int64_t kChunk = 16;    // input channels per backward work item
+constexpr int64_t kGatherChannels = 8;  // planes a gather pass reads for all of a block's points
+
+struct Geometry {
+  const Conv2dShape& s;
+  int64_t ca, KK, K;  // KK = Kh * Kw taps, K = Ci * KK columns
+  explicit Geometry(const Conv2dShape& sh, int64_t split)
+      : s(sh), ca(split), KK(sh.Kh * sh.Kw), K(sh.Ci * sh.Kh * sh.Kw) {}
+  // The input plane of channel c (the pre-op applies to channels >= pre.first).
+  const float* plane(const float* xa, const float* xb, int64_t c) const {
+    return c < ca ? xa + c * s.H * s.W : xb + (c - ca) * s.H * s.W;
+  }
+};
+
+// Rows p0 .. p0 + B of the im2col matrix of the points in `order`, channels [c0, c1):
+// cols[i * ld + (c - c0) * KK + tap] for point order[p0 + i]. Point-major, so that each row is
+// written in sequence and consecutive points (neighbours in the map, see pixel_order) read
+// the same lines of each plane while they are still in cache.
+void gather(float* cols, int64_t ld, const float* xa, const float* xb, const int32_t* pixels, const int32_t* order,
+            int64_t p0, int64_t B, int64_t c0, int64_t c1, const Geometry& g, const ConvInputPreop& pre) {
+  const Conv2dShape& s = g.s;
+  for (int64_t g0 = c0; g0 < c1; g0 += kGatherChannels)
+  for (int64_t i = 0; i < B; ++i) {
+    const int64_t p = order[p0 + i], r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
+    const bool inside = r >= 0 && q >= 0 && r + s.Kh <= s.H && q + s.Kw <= s.W;
+    const int64_t g1 = std::min(c1, g0 + kGatherChannels);
+    float* dst = cols + i * ld + (g0 - c0) * g.KK;
+    for (int64_t c = g0; c < g1; ++c, dst += g.KK) {
+      const float* x = g.plane(xa, xb, c);
+      const bool op = pre.scale && c >= pre.first;
+      const float sc = op ? pre.scale[c - pre.first] : 1.0f, sh = op ? pre.shift[c - pre.first] : 0.0f;
+      if (inside) {
+        const float* src = x + r * s.W + q;
+        for (int64_t ky = 0; ky < s.Kh; ++ky)
+          for (int64_t kx = 0; kx < s.Kw; ++kx) dst[ky * s.Kw + kx] = src[ky * s.W + kx];
+      } else {
+        for (int64_t ky = 0; ky < s.Kh; ++ky)
+          for (int64_t kx = 0; kx < s.Kw; ++kx) {
+            const int64_t y = r + ky, xq = q + kx;
+            dst[ky * s.Kw + kx] = (y >= 0 && y < s.H && xq >= 0 && xq < s.W) ? x[y * s.W + xq] : 0.0f;
+          }
+      }
+      // The pre-op applies to the map's values only: the zero padding stays zero.
+      if (op)
+        for (int64_t ky = 0; ky < s.Kh; ++ky)
+          for (int64_t kx = 0; kx < s.Kw; ++kx) {
+            const int64_t y = r + ky, xq = q + kx;
+            float& v = dst[ky * s.Kw + kx];
+            v = (inside || (y >= 0 && y < s.H && xq >= 0 && xq < s.W)) ? std::max(v * sc + sh, 0.0f) : 0.0f;
+          }
+    }
+  }
+}
+
+// The transpose of gather: planes += the columns of channels [c0, c1).
+void scatter(float* dxa, float* dxb, const float* cols, int64_t ld, const int32_t* pixels, const int32_t* order,
+             int64_t p0, int64_t B, int64_t c0, int64_t c1, const Geometry& g) {
+  const Conv2dShape& s = g.s;
+  for (int64_t i = 0; i < B; ++i) {
+    const int64_t p = order[p0 + i], r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
+    const bool inside = r >= 0 && q >= 0 && r + s.Kh <= s.H && q + s.Kw <= s.W;
+    const float* src = cols + i * ld;
+    for (int64_t c = c0; c < c1; ++c, src += g.KK) {
+      float* dx = c < g.ca ? (dxa ? dxa + c * s.H * s.W : nullptr) : (dxb ? dxb + (c - g.ca) * s.H * s.W : nullptr);
+      if (!dx) continue;
+      for (int64_t ky = 0; ky < s.Kh; ++ky) {
+        const int64_t y = r + ky;
+        if (!inside && (y < 0 || y >= s.H)) continue;
+        for (int64_t kx = 0; kx < s.Kw; ++kx) {
+          const int64_t xq = q + kx;
+          if (inside || (xq >= 0 && xq < s.W)) dx[y * s.W + xq] += src[ky * s.Kw + kx];
+        }
+      }
+    }
+  }
+}
+
+// The points in map order (row, then column; ties in index order): consecutive points of a
+// block are neighbours that read the same lines of each input plane, where points in LiDAR
+// scan order or at random would each miss the cache 3 x 3 times per channel. A counting sort
+// by row, then each row's few points by column. In the caller's arena scratch.
+const int32_t* pixel_order(const int32_t* pixels, int64_t M, int64_t H, Arena& arena) {
+  int32_t* start = arena.alloc<int32_t>(static_cast<size_t>(H + 1));
+  int32_t* order = arena.alloc<int32_t>(static_cast<size_t>(std::max<int64_t>(M, 1)));
+  std::fill(start, start + H + 1, 0);
+  for (int64_t m = 0; m < M; ++m) ++start[pixels[2 * m] + 1];
+  for (int64_t r = 0; r < H; ++r) start[r + 1] += start[r];
+  for (int64_t m = 0; m < M; ++m) order[start[pixels[2 * m]]++] = static_cast<int32_t>(m);
+  // start[r] is now the end of row r's run (and the beginning of row r + 1's).
+  int64_t begin = 0;
+  for (int64_t r = 0; r < H; ++r) {
+    std::sort(order + begin, order + start[r], [pixels](int32_t a, int32_t b) {
+      return pixels[2 * a + 1] != pixels[2 * b + 1] ? pixels[2 * a + 1] < pixels[2 * b + 1] : a < b;
+    });
+    begin = start[r];
+  }
+  return order;
+}
+
+// dy's rows in that order (so that a block's rows are contiguous for its GEMM).
+float* sorted_rows(const float* dy, const int32_t* order, int64_t M, int64_t Co, Arena& arena) {
+  float* out = arena.alloc<float>(static_cast<size_t>(std::max<int64_t>(M * Co, 1)));
+  for (int64_t i = 0; i < M; ++i) std::memcpy(out + i * Co, dy + order[i] * Co, sizeof(float) * static_cast<size_t>(Co));
+  return out;
+}
+
+int64_t blocks(int64_t M) { return (M + kBlock - 1) / kBlock; }
+int64_t chunks(int64_t Ci) { return (Ci + kChunk - 1) / kChunk; }
+}  // namespace
+
+void conv2d_at_check(const Conv2dShape& s, int64_t ca, const int32_t* pixels, int64_t M) {
+  conv2d_check(s);
+  COMAC_CHECK(s.N == 1 && s.stride_h == 1 && s.stride_w == 1, "conv2d_at: one image at stride 1, got ", s.str(),
+              " with N = ", s.N);
+  COMAC_CHECK(ca >= 0 && ca < s.Ci, "conv2d_at: the first input's ", ca, " channels must split the ", s.Ci,
+              " input channels of ", s.str());
+  COMAC_CHECK(M >= 0, "conv2d_at: ", M, " pixels");
+  for (int64_t m = 0; m < M; ++m)
+    COMAC_CHECK(pixels[2 * m] >= 0 && pixels[2 * m] < s.H && pixels[2 * m + 1] >= 0 && pixels[2 * m + 1] < s.W,
+                "conv2d_at: point ", m, " at pixel (", pixels[2 * m], ", ", pixels[2 * m + 1], ") outside the ", s.H,
+                " x ", s.W, " map");
+}
+
+void conv2d_at_forward(float* y, const float* xa, const float* xb, int64_t ca, const float* w, const float* b,
+                       const int32_t* pixels, int64_t M, const Conv2dShape& s, const ConvInputPreop& pre) {
+  conv2d_at_check(s, ca, pixels, M);
+  const Geometry g(s, ca);
+  const int64_t nb = blocks(M);
+  Arena::Scope outer(thread_arena());
+  const int32_t* order = pixel_order(pixels, M, s.H, thread_arena());
+#pragma omp parallel for num_threads(threads_for(M * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
+  for (int64_t blk = 0; blk < nb; ++blk) {
+    const int64_t p0 = blk * kBlock, B = std::min(kBlock, M - p0);
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    float* cols = arena.alloc<float>(static_cast<size_t>(B * g.K));
+    float* yb = arena.alloc<float>(static_cast<size_t>(B * s.Co));
+    gather(cols, g.K, xa, xb, pixels, order, p0, B, 0, s.Ci, g, pre);
+    gemm(yb, cols, w, {.M = B, .N = s.Co, .K = g.K, .trans_b = true});
+    for (int64_t i = 0; i < B; ++i) {
+      float* dst = y + order[p0 + i] * s.Co;
+      for (int64_t co = 0; co < s.Co; ++co) dst[co] = yb[i * s.Co + co] + (b ? b[co] : 0.0f);
+    }
+  }
+}
+
+void conv2d_at_backward_input(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
+                              const int32_t* pixels, int64_t M, const Conv2dShape& s) {
+  conv2d_at_check(s, ca, pixels, M);
+  const Geometry g(s, ca);
+  const int64_t nc = chunks(s.Ci), nb = blocks(M);
+  Arena::Scope outer(thread_arena());
+  const int32_t* order = pixel_order(pixels, M, s.H, thread_arena());
+  float* dys = sorted_rows(dy, order, M, s.Co, thread_arena());
+#pragma omp parallel for num_threads(threads_for(M * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
+  for (int64_t ch = 0; ch < nc; ++ch) {
+    const int64_t c0 = ch * kChunk, c1 = std::min(s.Ci, c0 + kChunk), n = (c1 - c0) * g.KK;
+    if ((c1 <= ca && !dxa) || (c0 >= ca && !dxb)) continue;
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    float* dcols = arena.alloc<float>(static_cast<size_t>(kBlock * n));
+    for (int64_t blk = 0; blk < nb; ++blk) {
+      const int64_t p0 = blk * kBlock, B = std::min(kBlock, M - p0);
+      // dcols [B, n] = dy [B, Co] x w[:, c0 .. c1] (w row-major [Co, K])
+      gemm(dcols, dys + p0 * s.Co, w + c0 * g.KK, {.M = B, .N = n, .K = s.Co, .ldb = g.K});
+      scatter(dxa, dxb, dcols, n, pixels, order, p0, B, c0, c1, g);
+    }
+  }
+}
+
+void conv2d_at_backward_weight(float* dw, float* db, const float* dy, const float* xa, const float* xb, int64_t ca,
+                               const int32_t* pixels, int64_t M, const Conv2dShape& s, const ConvInputPreop& pre) {
+  conv2d_at_check(s, ca, pixels, M);
+  const Geometry g(s, ca);
+  const int64_t nc = chunks(s.Ci), nb = blocks(M);
+  Arena::Scope outer(thread_arena());
+  const int32_t* order = pixel_order(pixels, M, s.H, thread_arena());
+  float* dys = sorted_rows(dy, order, M, s.Co, thread_arena());
+#pragma omp parallel for num_threads(threads_for(M * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
+  for (int64_t ch = 0; ch < nc; ++ch) {
+    const int64_t c0 = ch * kChunk, c1 = std::min(s.Ci, c0 + kChunk), n = (c1 - c0) * g.KK;
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    float* cols = arena.alloc<float>(static_cast<size_t>(kBlock * n));
+    for (int64_t blk = 0; blk < nb; ++blk) {
+      const int64_t p0 = blk * kBlock, B = std::min(kBlock, M - p0);
+      gather(cols, n, xa, xb, pixels, order, p0, B, c0, c1, g, pre);
+      // dw[:, c0 .. c1] [Co, n] += dy^T [Co, B] x cols [B, n]
+      gemm(dw + c0 * g.KK, dys + p0 * s.Co, cols,
+           {.M = s.Co, .N = n, .K = B, .trans_a = true, .beta = 1.0f, .lda = s.Co, .ldc = g.K});
+    }
+  }
+  if (db)
+    for (int64_t m = 0; m < M; ++m)
+      for (int64_t co = 0; co < s.Co; ++co) db[co] += dy[m * s.Co + co];
+}
+
+// ---- references ----
+
+namespace {
+double ref_input(const float* xa, const float* xb, const Geometry& g, const ConvInputPreop& pre, int64_t c, int64_t y,
+                 int64_t x) {
+  if (y < 0 || y >= g.s.H || x < 0 || x >= g.s.W) return 0.0;
+  float v = g.plane(xa, xb, c)[y * g.s.W + x];
+  if (pre.scale && c >= pre.first) v = std::max(v * pre.scale[c - pre.first] + pre.shift[c - pre.first], 0.0f);
+  return v;
+}
+}  // namespace
+
+void conv2d_at_forward_reference(float* y, const float* xa, const float* xb, int64_t ca, const float* w,
+                                 const float* b, const int32_t* pixels, int64_t M, const Conv2dShape& s,
+                                 const ConvInputPreop& pre) {
+  conv2d_at_check(s, ca, pixels, M);
+  const Geometry g(s, ca);
+  for (int64_t m = 0; m < M; ++m)
+    for (int64_t co = 0; co < s.Co; ++co) {
+      double acc = b ? b[co] : 0.0;
+      for (int64_t c = 0; c < s.Ci; ++c)
+        for (int64_t ky = 0; ky < s.Kh; ++ky)
+          for (int64_t kx = 0; kx < s.Kw; ++kx)
+            acc += static_cast<double>(w[((co * s.Ci + c) * s.Kh + ky) * s.Kw + kx]) *
+                   ref_input(xa, xb, g, pre, c, pixels[2 * m] - s.pad_h + ky, pixels[2 * m + 1] - s.pad_w + kx);
+      y[m * s.Co + co] = static_cast<float>(acc);
+    }
+}
+
+void conv2d_at_backward_input_reference(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
+                                        const int32_t* pixels, int64_t M, const Conv2dShape& s) {
+  conv2d_at_check(s, ca, pixels, M);
+  for (int64_t c = 0; c < s.Ci; ++c) {
+    float* dx = c < ca ? (dxa ? dxa + c * s.H * s.W : nullptr) : (dxb ? dxb + (c - ca) * s.H * s.W : nullptr);
+    if (!dx) continue;
+    for (int64_t yy = 0; yy < s.H; ++yy)
+      for (int64_t xx = 0; xx < s.W; ++xx) {
+        double acc = 0.0;
+        for (int64_t m = 0; m < M; ++m) {
+          const int64_t ky = yy - pixels[2 * m] + s.pad_h, kx = xx - pixels[2 * m + 1] + s.pad_w;
+          if (ky < 0 || ky >= s.Kh || kx < 0 || kx >= s.Kw) continue;
+          for (int64_t co = 0; co < s.Co; ++co)
+            acc += static_cast<double>(dy[m * s.Co + co]) * w[((co * s.Ci + c) * s.Kh + ky) * s.Kw + kx];
+        }
+        dx[yy * s.W + xx] += static_cast<float>(acc);
+      }
+  }
+}
+
+void conv2d_at_backward_weight_reference(float* dw, float* db, const float* dy, const float* xa, const float* xb,
+                                         int64_t ca, const int32_t* pixels, int64_t M, const Conv2dShape& s,
+                                         const ConvInputPreop& pre) {
+  conv2d_at_check(s, ca, pixels, M);
+  const Geometry g(s, ca);
+  for (int64_t co = 0; co < s.Co; ++co) {
+    for (int64_t c = 0; c < s.Ci; ++c)
+      for (int64_t ky = 0; ky < s.Kh; ++ky)
+        for (int64_t kx = 0; kx < s.Kw; ++kx) {
+          double acc = 0.0;
+          for (int64_t m = 0; m < M; ++m)
+            acc += static_cast<double>(dy[m * s.Co + co]) *
+                   ref_input(xa, xb, g, pre, c, pixels[2 * m] - s.pad_h + ky, pixels[2 * m + 1] - s.pad_w + kx);
+          dw[((co * s.Ci + c) * s.Kh + ky) * s.Kw + kx] += static_cast<float>(acc);
+        }
+    if (db) {
+      double acc = 0.0;
+      for (int64_t m = 0; m < M; ++m) acc += dy[m * s.Co + co];
+      db[co] += static_cast<float>(acc);
+    }
+  }
+}
+
+}  // namespace comac::kernels
