@@ -34,6 +34,10 @@ size_t StoragePool::size_class(size_t bytes) {
   return base + steps * quarter;
 }
 
+size_t StoragePool::class_capacity(int i) {
+  return i == 0 ? kMinBlock : (size_t{1} << (8 + (i - 1) / 4)) + ((i - 1) % 4 + 1) * (size_t{1} << (6 + (i - 1) / 4));
+}
+
 int StoragePool::class_index(size_t capacity) {
   if (capacity <= kMinBlock) return 0;
   int lg = 63 - __builtin_clzll(capacity - 1);
@@ -49,14 +53,29 @@ void* StoragePool::allocate(size_t bytes, size_t* capacity) {
   int idx = class_index(cap);
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (idx >= 0 && free_[idx]) {
-      void* block = free_[idx];
-      free_[idx] = *static_cast<void**>(block);
-      st_.bytes_cached -= cap;
-      st_.bytes_in_use += cap;
+    int from = idx >= 0 && free_[idx] ? idx : -1;
+    // An empty large class borrows from the next kLendClasses classes up, but only a block that
+    // class did not need all through the last frame (its surplus, see end_frame()): a frame
+    // with fewer or smaller tensors than the ones before takes no memory from the system, and
+    // a class never lends what its own requests take each frame.
+    if (from < 0 && idx >= 0 && cap > kSmallMax)
+      for (int b = idx + 1; b < kClasses && b <= idx + kLendClasses; ++b)
+        if (free_[b] && lendable_[b] > 0) {
+          from = b;
+          lendable_[b]--;
+          st_.lent++;
+          break;
+        }
+    if (from >= 0) {
+      void* block = free_[from];
+      free_[from] = *static_cast<void**>(block);
+      const size_t got = class_capacity(from);
+      if (--free_count_[from] < low_[from]) low_[from] = free_count_[from];
+      st_.bytes_cached -= got;
+      st_.bytes_in_use += got;
       if (st_.bytes_in_use > st_.peak_in_use) st_.peak_in_use = st_.bytes_in_use;
       st_.reuses++;
-      *capacity = cap;
+      *capacity = got;
       return block;
     }
   }
@@ -69,6 +88,7 @@ void* StoragePool::allocate(size_t bytes, size_t* capacity) {
       *static_cast<void**>(b) = free_[idx];
       free_[idx] = b;
     }
+    free_count_[idx] += static_cast<int64_t>(kSlab - 1);
     st_.bytes_cached += cap * (kSlab - 1);
     st_.bytes_in_use += cap;
     st_.os_allocations++;
@@ -99,7 +119,16 @@ void StoragePool::release(void* block, size_t capacity) {
   }
   *static_cast<void**>(block) = free_[idx];
   free_[idx] = block;
+  free_count_[idx]++;
   st_.bytes_cached += capacity;
+}
+
+void StoragePool::end_frame() {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (int i = 0; i < kClasses; ++i) {
+    lendable_[i] = low_[i];
+    low_[i] = free_count_[i];
+  }
 }
 
 PoolStats StoragePool::stats() const {
@@ -115,12 +144,11 @@ void StoragePool::trim() {
       std::free(free_[i]);
       free_[i] = next;
     }
+    free_count_[i] = low_[i] = lendable_[i] = 0;
   }
   st_.bytes_cached = 0;
-  for (int i = 0; i <= class_index(kSmallMax); ++i) {
-    const size_t cap = i == 0 ? kMinBlock : (size_t{1} << (8 + (i - 1) / 4)) + ((i - 1) % 4 + 1) * (size_t{1} << (6 + (i - 1) / 4));
-    for (void* b = free_[i]; b; b = *static_cast<void**>(b)) st_.bytes_cached += cap;
-  }
+  for (int i = 0; i <= class_index(kSmallMax); ++i)
+    for (void* b = free_[i]; b; b = *static_cast<void**>(b)) st_.bytes_cached += class_capacity(i);
 }
 
 void StoragePool::reset_peak() {

@@ -20,6 +20,7 @@ struct PoolStats {
   size_t peak_in_use = 0;      // high water of in_use (peak_bytes minus this: size-class fragmentation)
   uint64_t os_allocations = 0; // blocks taken from the system (a warm loop adds none)
   uint64_t reuses = 0;         // allocations served from a free list
+  uint64_t lent = 0;           // of those, served by a larger class's surplus block
 };
 
 class StoragePool {
@@ -34,13 +35,22 @@ class StoragePool {
   // Restarts the high-water mark at what the pool holds now (benchmarks measuring one loop).
   void reset_peak();
   static size_t size_class(size_t bytes);  // the capacity a request of `bytes` gets
+  // A frame boundary (the adaptation loops call it after each frame): what each class kept
+  // free all through the frame just ended becomes its surplus, lendable in the next frame to a
+  // request whose own class is empty (allocate()). Never called: classes stay strict.
+  void end_frame();
 
  private:
   StoragePool() = default;
   static int class_index(size_t capacity);
+  static size_t class_capacity(int index);
   static constexpr int kClasses = 256;
+  static constexpr int kLendClasses = 4;  // up to one power of two up (at most 2x the request)
   mutable std::mutex mu_;
   void* free_[kClasses] = {};
+  int64_t free_count_[kClasses] = {};  // blocks in free_[i]
+  int64_t low_[kClasses] = {};         // the fewest free in the current frame
+  int64_t lendable_[kClasses] = {};    // surplus of the frame before, not yet lent
   PoolStats st_;
 };
 

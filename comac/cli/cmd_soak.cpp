@@ -56,6 +56,7 @@ int cmd_soak(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     methods::FrameResult r = m->step(fr);
     ag::tape().reset();
+    StoragePool::global().end_frame();  // the pool's per-class surplus (tensor/storage.h)
     eval::score_frame(scores, r.prob2d, r.prob3d, fr.labels);
     acc_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     skipped += r.skipped;

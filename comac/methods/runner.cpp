@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "autograd/tape.h"
+#include "tensor/storage.h"
 
 namespace comac::methods {
 
@@ -262,6 +263,7 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
     FrameResult fr = cur->step(f);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
     ag::tape().reset();
+    StoragePool::global().end_frame();  // the pool's per-class surplus (tensor/storage.h)
     if (opt.on_frame) opt.on_frame(f, fr);
     eval::SequenceScores& sc = res.sequences.back();
     eval::score_frame(sc.scores, fr.prob2d, fr.prob3d, f.labels);
