@@ -112,7 +112,7 @@ const int32_t* pixel_order(const int32_t* pixels, int64_t M, int64_t H, Arena& a
 }
 
 // dy's rows in that order (so that a block's rows are contiguous for its GEMM).
-float* sorted_rows(const float* dy, const int32_t* order, int64_t M, int64_t Co, Arena& arena) {
+const float* sorted_rows(const float* dy, const int32_t* order, int64_t M, int64_t Co, Arena& arena) {
   float* out = arena.alloc<float>(static_cast<size_t>(std::max<int64_t>(M * Co, 1)));
   for (int64_t i = 0; i < M; ++i) std::memcpy(out + i * Co, dy + order[i] * Co, sizeof(float) * static_cast<size_t>(Co));
   return out;
@@ -158,52 +158,59 @@ void conv2d_at_forward(float* y, const float* xa, const float* xb, int64_t ca, c
   }
 }
 
+namespace {
+// The backward kernels' shared loop: dy's rows in map order (`order`), then per chunk of kChunk input
+// channels (one OpenMP work item, writing only its own planes / weight columns) and per point
+// block: body(c0, c1, n = (c1 - c0) * KK, scratch [kBlock, n], p0, B, dy rows of the block).
+template <class Body>
+void over_chunks_and_blocks(const float* dy, int64_t M, const Conv2dShape& s,
+                            const Geometry& g, const int32_t* order, Body body) {
+  const int64_t nc = chunks(s.Ci), nb = blocks(M);
+  const float* dys = sorted_rows(dy, order, M, s.Co, thread_arena());
+#pragma omp parallel for num_threads(threads_for(M * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
+  for (int64_t ch = 0; ch < nc; ++ch) {
+    const int64_t c0 = ch * kChunk, c1 = std::min(s.Ci, c0 + kChunk), n = (c1 - c0) * g.KK;
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    float* scratch = arena.alloc<float>(static_cast<size_t>(kBlock * n));
+    for (int64_t blk = 0; blk < nb; ++blk) {
+      const int64_t p0 = blk * kBlock, B = std::min(kBlock, M - p0);
+      if (!body(c0, c1, n, scratch, p0, B, dys + p0 * s.Co)) break;
+    }
+  }
+}
+}  // namespace
+
 void conv2d_at_backward_input(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
                               const int32_t* pixels, int64_t M, const Conv2dShape& s) {
   conv2d_at_check(s, ca, pixels, M);
   const Geometry g(s, ca);
-  const int64_t nc = chunks(s.Ci), nb = blocks(M);
   Arena::Scope outer(thread_arena());
   const int32_t* order = pixel_order(pixels, M, s.H, thread_arena());
-  float* dys = sorted_rows(dy, order, M, s.Co, thread_arena());
-#pragma omp parallel for num_threads(threads_for(M * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
-  for (int64_t ch = 0; ch < nc; ++ch) {
-    const int64_t c0 = ch * kChunk, c1 = std::min(s.Ci, c0 + kChunk), n = (c1 - c0) * g.KK;
-    if ((c1 <= ca && !dxa) || (c0 >= ca && !dxb)) continue;
-    Arena& arena = thread_arena();
-    Arena::Scope scope(arena);
-    float* dcols = arena.alloc<float>(static_cast<size_t>(kBlock * n));
-    for (int64_t blk = 0; blk < nb; ++blk) {
-      const int64_t p0 = blk * kBlock, B = std::min(kBlock, M - p0);
-      // dcols [B, n] = dy [B, Co] x w[:, c0 .. c1] (w row-major [Co, K])
-      gemm(dcols, dys + p0 * s.Co, w + c0 * g.KK, {.M = B, .N = n, .K = s.Co, .ldb = g.K});
-      scatter(dxa, dxb, dcols, n, pixels, order, p0, B, c0, c1, g);
-    }
-  }
+  over_chunks_and_blocks(dy, M, s, g, order,
+                         [&](int64_t c0, int64_t c1, int64_t n, float* dcols, int64_t p0, int64_t B, const float* dyb) {
+                           if ((c1 <= ca && !dxa) || (c0 >= ca && !dxb)) return false;  // nothing to write
+                           // dcols [B, n] = dy [B, Co] x w[:, c0 .. c1] (w row-major [Co, K])
+                           gemm(dcols, dyb, w + c0 * g.KK, {.M = B, .N = n, .K = s.Co, .ldb = g.K});
+                           scatter(dxa, dxb, dcols, n, pixels, order, p0, B, c0, c1, g);
+                           return true;
+                         });
 }
 
 void conv2d_at_backward_weight(float* dw, float* db, const float* dy, const float* xa, const float* xb, int64_t ca,
                                const int32_t* pixels, int64_t M, const Conv2dShape& s, const ConvInputPreop& pre) {
   conv2d_at_check(s, ca, pixels, M);
   const Geometry g(s, ca);
-  const int64_t nc = chunks(s.Ci), nb = blocks(M);
   Arena::Scope outer(thread_arena());
   const int32_t* order = pixel_order(pixels, M, s.H, thread_arena());
-  float* dys = sorted_rows(dy, order, M, s.Co, thread_arena());
-#pragma omp parallel for num_threads(threads_for(M * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
-  for (int64_t ch = 0; ch < nc; ++ch) {
-    const int64_t c0 = ch * kChunk, c1 = std::min(s.Ci, c0 + kChunk), n = (c1 - c0) * g.KK;
-    Arena& arena = thread_arena();
-    Arena::Scope scope(arena);
-    float* cols = arena.alloc<float>(static_cast<size_t>(kBlock * n));
-    for (int64_t blk = 0; blk < nb; ++blk) {
-      const int64_t p0 = blk * kBlock, B = std::min(kBlock, M - p0);
-      gather(cols, n, xa, xb, pixels, order, p0, B, c0, c1, g, pre);
-      // dw[:, c0 .. c1] [Co, n] += dy^T [Co, B] x cols [B, n]
-      gemm(dw + c0 * g.KK, dys + p0 * s.Co, cols,
-           {.M = s.Co, .N = n, .K = B, .trans_a = true, .beta = 1.0f, .lda = s.Co, .ldc = g.K});
-    }
-  }
+  over_chunks_and_blocks(dy, M, s, g, order,
+                         [&](int64_t c0, int64_t c1, int64_t n, float* cols, int64_t p0, int64_t B, const float* dyb) {
+                           gather(cols, n, xa, xb, pixels, order, p0, B, c0, c1, g, pre);
+                           // dw[:, c0 .. c1] [Co, n] += dy^T [Co, B] x cols [B, n]
+                           gemm(dw + c0 * g.KK, dyb, cols,
+                                {.M = s.Co, .N = n, .K = B, .trans_a = true, .beta = 1.0f, .lda = s.Co, .ldc = g.K});
+                           return true;
+                         });
   if (db)
     for (int64_t m = 0; m < M; ++m)
       for (int64_t co = 0; co < s.Co; ++co) db[co] += dy[m * s.Co + co];

@@ -19,22 +19,30 @@
 using namespace comac;
 using namespace comac::ag;
 
+namespace {
+// Keeps x [1, C, H, W] away from where batch_norm(x) crosses zero (the ReLU kink; beta = 0),
+// where finite differences are meaningless: the channel mean for batch statistics, 0 for
+// the running ones.
+void away_from_relu_kink(Tensor& x) {
+  const int64_t C = x.size(1), HW = x.size(2) * x.size(3);
+  for (int pass = 0; pass < 10; ++pass)
+    for (int64_t c = 0; c < C; ++c) {
+      double m = 0;
+      for (int64_t i = 0; i < HW; ++i) m += x[c * HW + i] / static_cast<double>(HW);
+      for (int64_t i = 0; i < HW; ++i) {
+        float& v = x[c * HW + i];
+        if (std::fabs(v - m) < 0.1 || std::fabs(v) < 0.1f) v += 0.25f;
+      }
+    }
+}
+}  // namespace
+
 TEST(Gradcheck, Conv2dBnReluInput) {
   Rng rng(7);
   for (NormMode mode : {NormMode::Train, NormMode::Eval, NormMode::BatchStats})
     for (bool with_skip : {false, true}) {
       Tensor skip = test::random_tensor({1, 2, 5, 6}, rng), x = test::random_tensor({1, 3, 5, 6}, rng, -2, 2);
-      // Keep x away from where batch_norm(x) crosses zero (the ReLU kink; beta = 0): the
-      // channel mean for batch statistics, 0 for the running ones.
-      for (int pass = 0; pass < 10; ++pass)
-        for (int64_t c = 0; c < 3; ++c) {
-          double m = 0;
-          for (int64_t i = 0; i < 30; ++i) m += x[c * 30 + i] / 30.0;
-          for (int64_t i = 0; i < 30; ++i) {
-            float& v = x[c * 30 + i];
-            if (std::fabs(v - m) < 0.1 || std::fabs(v) < 0.1f) v += 0.25f;
-          }
-        }
+      away_from_relu_kink(x);
       Tensor g = test::random_tensor({3}, rng, 0.5f, 1.5f), b = Tensor::zeros({3});
       Tensor w = test::random_tensor({4, (with_skip ? 2 : 0) + 3, 3, 3}, rng), bias = test::random_tensor({4}, rng);
       auto f = [&, mode, with_skip](const std::vector<Var>& v) {
@@ -93,15 +101,7 @@ TEST(Gradcheck, Conv2dBnReluInputAtPixels) {
   for (int i = 0; i < 5; ++i) px[2 * i] = at[i][0], px[2 * i + 1] = at[i][1];
   for (NormMode mode : {NormMode::Train, NormMode::Eval}) {
     Tensor skip = test::random_tensor({1, 2, 5, 6}, rng), x = test::random_tensor({1, 3, 5, 6}, rng, -2, 2);
-    for (int pass = 0; pass < 10; ++pass)  // away from the ReLU kink, as above
-      for (int64_t c = 0; c < 3; ++c) {
-        double m = 0;
-        for (int64_t i = 0; i < 30; ++i) m += x[c * 30 + i] / 30.0;
-        for (int64_t i = 0; i < 30; ++i) {
-          float& v = x[c * 30 + i];
-          if (std::fabs(v - m) < 0.1 || std::fabs(v) < 0.1f) v += 0.25f;
-        }
-      }
+    away_from_relu_kink(x);
     Tensor g = test::random_tensor({3}, rng, 0.5f, 1.5f), b = Tensor::zeros({3});
     Tensor w = test::random_tensor({4, 5, 3, 3}, rng), bias = test::random_tensor({4}, rng);
     auto f = [&, mode](const std::vector<Var>& v) {
