@@ -67,7 +67,10 @@ ComacMethod::ComacMethod(const models::SourceModel& source, const ComacSettings&
   fw_[k3D].views.resize(s_.rotate.size());
   order2d_.push_back(-1);  // the 2D jobs: raw, then the views by decreasing size
   for (size_t v = 0; v < s_.resize.size(); ++v) order2d_.push_back(static_cast<int>(v));
-  std::stable_sort(order2d_.begin() + 1, order2d_.end(), [&](int a, int b) { return s_.resize[a] > s_.resize[b]; });
+  // (std::sort with the index as tie-break, not stable_sort: libstdc++ 12's temporary buffer
+  // trips AddressSanitizer's new/free check)
+  std::sort(order2d_.begin() + 1, order2d_.end(),
+            [&](int a, int b) { return s_.resize[a] != s_.resize[b] ? s_.resize[a] > s_.resize[b] : a < b; });
   job_error_.resize(order2d_.size() + 1);
 
   // Pseudo-source banks (eq. 2): N_q draws per class from N(mu_src, sigma_src), which also
