@@ -26,42 +26,51 @@ struct Geometry {
   }
 };
 
+// One point's taps of channels [c0, c1) into dst (Kh * Kw per channel), zero outside the map;
+// the pre-op applies to the map's values only (the zero padding stays zero).
+void gather_point(float* dst, const float* xa, const float* xb, int64_t r, int64_t q, int64_t c0, int64_t c1,
+                  const Geometry& g, const ConvInputPreop& pre) {
+  const Conv2dShape& s = g.s;
+  const bool inside = r >= 0 && q >= 0 && r + s.Kh <= s.H && q + s.Kw <= s.W;
+  for (int64_t c = c0; c < c1; ++c, dst += g.KK) {
+    const float* x = g.plane(xa, xb, c);
+    const bool op = pre.scale && c >= pre.first;
+    const float sc = op ? pre.scale[c - pre.first] : 1.0f, sh = op ? pre.shift[c - pre.first] : 0.0f;
+    if (inside) {  // the common case: no bounds to test
+      const float* src = x + r * s.W + q;
+      for (int64_t ky = 0; ky < s.Kh; ++ky)
+        for (int64_t kx = 0; kx < s.Kw; ++kx) {
+          const float v = src[ky * s.W + kx];
+          dst[ky * s.Kw + kx] = op ? std::max(v * sc + sh, 0.0f) : v;
+        }
+      continue;
+    }
+    for (int64_t ky = 0; ky < s.Kh; ++ky)
+      for (int64_t kx = 0; kx < s.Kw; ++kx) {
+        const int64_t y = r + ky, xq = q + kx;
+        float v = 0.0f;
+        if (y >= 0 && y < s.H && xq >= 0 && xq < s.W) {
+          v = x[y * s.W + xq];
+          if (op) v = std::max(v * sc + sh, 0.0f);
+        }
+        dst[ky * s.Kw + kx] = v;
+      }
+  }
+}
+
 // Rows p0 .. p0 + B of the im2col matrix of the points in `order`, channels [c0, c1):
-// cols[i * ld + (c - c0) * KK + tap] for point order[p0 + i]. Point-major, so that each row is
-// written in sequence and consecutive points (neighbours in the map, see pixel_order) read
-// the same lines of each plane while they are still in cache.
+// cols[i * ld + (c - c0) * KK + tap] for point order[p0 + i]. Per group of kGatherChannels
+// planes, point by point: consecutive points (neighbours in the map, see pixel_order) read the
+// same few lines of those planes while they are still in L1.
 void gather(float* cols, int64_t ld, const float* xa, const float* xb, const int32_t* pixels, const int32_t* order,
             int64_t p0, int64_t B, int64_t c0, int64_t c1, const Geometry& g, const ConvInputPreop& pre) {
   const Conv2dShape& s = g.s;
-  for (int64_t g0 = c0; g0 < c1; g0 += kGatherChannels)
-  for (int64_t i = 0; i < B; ++i) {
-    const int64_t p = order[p0 + i], r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
-    const bool inside = r >= 0 && q >= 0 && r + s.Kh <= s.H && q + s.Kw <= s.W;
+  for (int64_t g0 = c0; g0 < c1; g0 += kGatherChannels) {
     const int64_t g1 = std::min(c1, g0 + kGatherChannels);
-    float* dst = cols + i * ld + (g0 - c0) * g.KK;
-    for (int64_t c = g0; c < g1; ++c, dst += g.KK) {
-      const float* x = g.plane(xa, xb, c);
-      const bool op = pre.scale && c >= pre.first;
-      const float sc = op ? pre.scale[c - pre.first] : 1.0f, sh = op ? pre.shift[c - pre.first] : 0.0f;
-      if (inside) {
-        const float* src = x + r * s.W + q;
-        for (int64_t ky = 0; ky < s.Kh; ++ky)
-          for (int64_t kx = 0; kx < s.Kw; ++kx) dst[ky * s.Kw + kx] = src[ky * s.W + kx];
-      } else {
-        for (int64_t ky = 0; ky < s.Kh; ++ky)
-          for (int64_t kx = 0; kx < s.Kw; ++kx) {
-            const int64_t y = r + ky, xq = q + kx;
-            dst[ky * s.Kw + kx] = (y >= 0 && y < s.H && xq >= 0 && xq < s.W) ? x[y * s.W + xq] : 0.0f;
-          }
-      }
-      // The pre-op applies to the map's values only: the zero padding stays zero.
-      if (op)
-        for (int64_t ky = 0; ky < s.Kh; ++ky)
-          for (int64_t kx = 0; kx < s.Kw; ++kx) {
-            const int64_t y = r + ky, xq = q + kx;
-            float& v = dst[ky * s.Kw + kx];
-            v = (inside || (y >= 0 && y < s.H && xq >= 0 && xq < s.W)) ? std::max(v * sc + sh, 0.0f) : 0.0f;
-          }
+    for (int64_t i = 0; i < B; ++i) {
+      const int64_t p = order[p0 + i];
+      gather_point(cols + i * ld + (g0 - c0) * g.KK, xa, xb, pixels[2 * p] - s.pad_h, pixels[2 * p + 1] - s.pad_w,
+                   g0, g1, g, pre);
     }
   }
 }

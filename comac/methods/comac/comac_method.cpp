@@ -212,9 +212,11 @@ FrameResult ComacMethod::predict(const data::Frame& f) {
 // independent: read-only networks (BN with batch statistics, no dropout), a thread-local tape
 // and arenas, a locked storage pool. With two or more threads they run as jobs over the team,
 // one thread each, their kernels serial inside (nested regions are inactive), instead of in
-// turn over the whole team: a UNetResNet34 forward runs at ~210 GFLOP/s on one core but ~170
-// per core on two (the smaller views scale worse still), and the 3D side's many small kernels
-// spend much of a team's time forking and joining. Job 0 is the whole 3D side (a Net3D call
+// turn over the whole team, whose small kernels (the 3D side's, the small views') spend much
+// of their time forking and joining. Measured (BM_ComacFrame, 2 threads, one run): embedded
+// preset 112.7 ms per frame in turn, 99.5 as jobs; paper preset 2646 vs 2588 ms, little
+// there: two big 2D forwards side by side contend for the shared caches and memory, so each
+// takes about twice the team's time. Job 0 is the whole 3D side (a Net3D call
 // keeps per-call state: its kernel-map cache), started first as the longest chain; then the 2D
 // raw forward and the views by decreasing size (longest first). With "auto" the first frames
 // try both ways (a warm-up each, then one timed each) and the faster is kept. Either way the
