@@ -6,9 +6,10 @@
 // Counters: fwd_GFLOP (conv + transposed-conv FLOPs of one forward, 2 per multiply-add),
 // GFLOP/s of the forward FLOPs per iteration (a step does about 3x that work), peak_rss_MB
 // (VmHWM of the process, reset before the benchmark by /proc/self/clear_refs), pool_peak_MB
-// (StoragePool high water over the benchmark, cached blocks included), pool_live_peak_MB (high
-// water of the bytes in live tensors; the difference is size-class fragmentation), pool_os_allocs (StoragePool blocks taken from
-// the system per timed iteration: 0 in a warm loop), arena_MB (the thread arenas' capacity) and
+// (StoragePool high water over the benchmark, free memory in its chunks included),
+// pool_live_peak_MB (high water of the bytes in live tensors; the difference is fragmentation
+// and chunk tails), pool_os_allocs (StoragePool chunks and slabs taken from the system per
+// timed iteration: 0 in a warm loop), arena_MB (the thread arenas' capacity) and
 // arena_os_allocs (arena chunks taken from the system per timed iteration: 0 in a warm loop).
 //
 // Peak RSS is a process-wide figure and the pool keeps its blocks, so run one benchmark per

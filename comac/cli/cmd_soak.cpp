@@ -1,7 +1,9 @@
 // comac soak: a long adaptation run that checks what a device in a car needs for days —
 // resident memory flat after warm-up, no heap allocation in the steady-state frame loop,
-// ms/frame flat. One pass of the benchmark stream is rendered once and replayed in a loop
-// (domains keep changing), so the simulator's scene builds stay out of the measured loop.
+// ms/frame flat. What keeps memory flat when a later domain brings larger frames than the
+// warm-up saw is the tensor pool's headroom (tensor/storage.h). One pass of the benchmark
+// stream is rendered once and replayed in a loop (domains keep changing), so the simulator's
+// scene builds stay out of the measured loop.
 #include <chrono>
 #include <cstdio>
 
@@ -26,9 +28,11 @@ int cmd_soak(int argc, char** argv) {
       .option("window", "500", "frames per ms/frame window")
       .option("json", "", "write the figures to this file (default: runs/soak.json)")
       .option("set", "", "settings overrides, e.g. comac.lr=1e-4")
+      .option("headroom", "0.5", "tensor memory kept free beyond the largest frame, a fraction of it (tensor/storage.h)")
       .option("threads", "", "threads (default: COMAC_THREADS or 2)");
   if (!args.parse(argc, argv)) return 0;
   if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
+  StoragePool::global().set_headroom(args.get_double("headroom"));
   const std::string ckpt = args.get("ckpt").empty() ? "runs/embedded/source.ckpt" : args.get("ckpt");
   models::SourceModel src = load_source_for_adapt(ckpt);
   apply_overrides(src.preset.adapt, args.get("set"));
@@ -49,21 +53,30 @@ int cmd_soak(int argc, char** argv) {
   int64_t rss_warm = 0, news_warm = 0, blocks_warm = 0, rss_max = 0;
   std::vector<double> window_ms;
   window_ms.reserve(static_cast<size_t>(total / window + 1));  // the loop itself must not allocate
+  std::vector<int64_t> new_block_frames;  // the first frames after warm-up that took a block
+  new_block_frames.reserve(32);
+  uint64_t os_last = 0, slabs_warm = 0;
   double acc_ms = 0;
   int64_t skipped = 0;
   for (int64_t i = 0; i < total; ++i) {
     const data::Frame& fr = frames[static_cast<size_t>(i) % frames.size()];
     const auto t0 = std::chrono::steady_clock::now();
+    StoragePool::global().begin_frame();
     methods::FrameResult r = m->step(fr);
     ag::tape().reset();
-    StoragePool::global().end_frame();  // the pool's per-class surplus (tensor/storage.h)
+    StoragePool::global().end_frame();  // measures the frame, keeps headroom (tensor/storage.h)
     eval::score_frame(scores, r.prob2d, r.prob3d, fr.labels);
     acc_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     skipped += r.skipped;
+    const uint64_t os_now = StoragePool::global().stats().os_allocations;
+    if (i + 1 > warmup && os_now != os_last && new_block_frames.size() < new_block_frames.capacity())
+      new_block_frames.push_back(i);
+    os_last = os_now;
     if (i + 1 == warmup) {
       rss_warm = resident_bytes();
       news_warm = new_calls();
       blocks_warm = static_cast<int64_t>(StoragePool::global().stats().os_allocations);
+      slabs_warm = StoragePool::global().stats().slabs;
     }
     if (i + 1 > warmup) rss_max = std::max(rss_max, resident_bytes());
     if ((i + 1) % window == 0) {
@@ -85,6 +98,10 @@ int cmd_soak(int argc, char** argv) {
               (long long)warmup, rss_warm / 1048576.0, rss_max / 1048576.0, 100 * growth, ok_mem ? "ok" : "FAILED");
   std::printf("heap allocations after warm-up: %lld operator new, %lld new storage blocks (target 0): %s\n",
               (long long)news, (long long)blocks, ok_alloc ? "ok" : "FAILED");
+  const PoolStats pool = StoragePool::global().stats();
+  std::printf("tensor pool: %.1f MB held, largest frame %.1f MB above its start, headroom %.2f, %llu reservations\n",
+              pool.bytes_held / 1048576.0, pool.frame_transient / 1048576.0, StoragePool::global().headroom(),
+              (unsigned long long)pool.reservations);
   std::printf("ms/frame: %.1f in the second window, %.1f in the last (target: within 20%%): %s\n", ms_first, ms_last,
               ok_time ? "ok" : "FAILED");
   json::Value v = json::Value::object();
@@ -98,9 +115,17 @@ int cmd_soak(int argc, char** argv) {
   v["rss_growth"] = growth;
   v["operator_new_after_warmup"] = news;
   v["storage_blocks_after_warmup"] = blocks;
+  v["storage_slabs_after_warmup"] = static_cast<int64_t>(StoragePool::global().stats().slabs - slabs_warm);
+  json::Value nb = json::Value::array();
+  for (int64_t x : new_block_frames) nb.push_back(x);
+  v["frames_taking_new_blocks"] = nb;
   json::Value w = json::Value::array();
   for (double x : window_ms) w.push_back(x);
   v["ms_per_frame_windows"] = w;
+  v["pool_headroom"] = StoragePool::global().headroom();
+  v["pool_frame_transient_bytes"] = static_cast<int64_t>(pool.frame_transient);
+  v["pool_held_bytes"] = static_cast<int64_t>(pool.bytes_held);
+  v["pool_reservations"] = static_cast<int64_t>(pool.reservations);
   v["skipped_updates"] = skipped;
   v["xm_miou"] = 100 * scores.cxm.miou();
   v["pass"] = ok_mem && ok_alloc && ok_time;

@@ -259,11 +259,12 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
       in_seq = 0;
       seq_ms = 0;
     }
+    StoragePool::global().begin_frame();
     const auto tf = std::chrono::steady_clock::now();
     FrameResult fr = cur->step(f);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
     ag::tape().reset();
-    StoragePool::global().end_frame();  // the pool's per-class surplus (tensor/storage.h)
+    StoragePool::global().end_frame();  // measures the frame, keeps headroom (tensor/storage.h)
     if (opt.on_frame) opt.on_frame(f, fr);
     eval::SequenceScores& sc = res.sequences.back();
     eval::score_frame(sc.scores, fr.prob2d, fr.prob3d, f.labels);
