@@ -33,13 +33,15 @@ constexpr size_t kHeader = 64;  // the Storage header sits in front of the data,
 constexpr size_t kAlign = 64;
 constexpr size_t kMinBlock = 256;
 // Small blocks come in slabs of kSlab: how many are alive at once varies a little from frame
-// to frame, and a slab absorbs those rare new high waters.
-constexpr size_t kSmallMax = 4096;
+// to frame, and a slab absorbs those rare new high waters. Small stops at 1 KiB: a tensor that
+// scales with a frame's points or voxels is larger than that in any real frame, and such a
+// tensor moving to another size class in a larger frame is the case size classes handle badly.
+constexpr size_t kSmallMax = 1024;
 constexpr size_t kSlab = 32;
 // Large blocks are cut from chunks of at least kChunk. Chunks are touched whole when taken:
 // a page first touched in a later frame would make the resident size grow then.
 constexpr size_t kChunk = size_t{16} << 20;
-constexpr size_t kMinSplit = 4096;           // a smaller remainder stays with the block it follows
+constexpr size_t kMinSplit = 1024;           // a smaller remainder stays with the block it follows
 #ifdef COMAC_POOL_ASAN
 constexpr size_t kRedzone = 64;
 #else
@@ -88,7 +90,7 @@ StoragePool::~StoragePool() {
   }
 }
 
-// Small: four classes per power of two from 256 to 4096 (at most 25% slack). Large: rounded
+// Small: four classes per power of two from 256 to 1024 (at most 25% slack). Large: rounded
 // to 64 (a block may get up to kMinSplit more when the rest of a free block is too small).
 size_t StoragePool::size_class(size_t bytes) {
   if (bytes <= kMinBlock) return kMinBlock;
@@ -305,11 +307,16 @@ void StoragePool::end_frame() {
     new_chunk(static_cast<size_t>((1.0 + headroom_) * t) - free_large_);
     st_.reservations++;
   }
+  // Every small class keeps at least two slabs spare, used so far or not: tensors of a deep
+  // level (a few voxels, a kernel map's few pairs) move to another class when a frame grows,
+  // and a class's count can jump by more than any fraction of its few. All nine cost 336 KiB.
   for (int i = 0; i < kSmallClasses; ++i) {
     SmallClass& c = small_[i];
     c.max_peak = std::max(c.max_peak, c.frame_peak);
-    if (static_cast<double>(c.total) >= (1.0 + headroom_ / 2) * static_cast<double>(c.max_peak)) continue;
-    while (static_cast<double>(c.total) < (1.0 + headroom_) * static_cast<double>(c.max_peak)) {
+    const double peak = static_cast<double>(c.max_peak);
+    const double spare = std::max(headroom_ * peak, static_cast<double>(2 * kSlab));
+    if (static_cast<double>(c.total) >= peak + spare / 2) continue;
+    while (static_cast<double>(c.total) < peak + spare) {
       add_slab(i);
       st_.reservations++;
     }

@@ -5,7 +5,7 @@
 // pays. Every owned Storage comes from the StoragePool, which never returns memory to the OS
 // until trim(): once a frame loop is warm, tensor creation does no heap allocation at all.
 //
-// Two parts. Small blocks (<= 4 KiB: headers, scalars) come from size-class free lists filled
+// Two parts. Small blocks (<= 1 KiB: headers, scalars) come from size-class free lists filled
 // by slabs. Large blocks are cut from big chunks, address-ordered first fit, and coalesce with
 // their free neighbours when released: what one frame frees is one contiguous region again
 // for the next, whatever sizes the next frame asks for. (Per-size free lists failed here:
@@ -57,7 +57,8 @@ class StoragePool {
   // end_frame() after it). end_frame() measures the frame's transient bytes (its peak in use
   // above the start) and, when the free large memory is less than (1 + headroom / 2) x the
   // largest transient seen, adds a chunk (pages touched) that brings it to (1 + headroom) x;
-  // likewise each small class keeps (1 + headroom) x the most blocks a frame held at once.
+  // likewise each small class keeps the most blocks a frame held at once plus headroom x that
+  // (at least two slabs).
   // The next frames, up to that much larger, take nothing from the system and the resident
   // size stays flat. headroom 0: only what frames used is kept.
   void begin_frame();
@@ -78,7 +79,7 @@ class StoragePool {
   void count_in_use(size_t bytes);
   void add_slab(int idx);
 
-  static constexpr int kSmallClasses = 17;
+  static constexpr int kSmallClasses = 9;  // 256 .. 1024 bytes
   mutable std::mutex mu_;
   void* small_free_[kSmallClasses] = {};
   struct SmallClass {

@@ -55,7 +55,7 @@ int cmd_soak(int argc, char** argv) {
   window_ms.reserve(static_cast<size_t>(total / window + 1));  // the loop itself must not allocate
   std::vector<int64_t> new_block_frames;  // the first frames after warm-up that took a block
   new_block_frames.reserve(32);
-  uint64_t os_last = 0, slabs_warm = 0;
+  uint64_t os_last = 0, slabs_warm = 0, reservations_warm = 0;
   double acc_ms = 0;
   int64_t skipped = 0;
   for (int64_t i = 0; i < total; ++i) {
@@ -77,6 +77,7 @@ int cmd_soak(int argc, char** argv) {
       news_warm = new_calls();
       blocks_warm = static_cast<int64_t>(StoragePool::global().stats().os_allocations);
       slabs_warm = StoragePool::global().stats().slabs;
+      reservations_warm = StoragePool::global().stats().reservations;
     }
     if (i + 1 > warmup) rss_max = std::max(rss_max, resident_bytes());
     if ((i + 1) % window == 0) {
@@ -116,6 +117,7 @@ int cmd_soak(int argc, char** argv) {
   v["operator_new_after_warmup"] = news;
   v["storage_blocks_after_warmup"] = blocks;
   v["storage_slabs_after_warmup"] = static_cast<int64_t>(StoragePool::global().stats().slabs - slabs_warm);
+  v["storage_reservations_after_warmup"] = static_cast<int64_t>(StoragePool::global().stats().reservations - reservations_warm);
   json::Value nb = json::Value::array();
   for (int64_t x : new_block_frames) nb.push_back(x);
   v["frames_taking_new_blocks"] = nb;

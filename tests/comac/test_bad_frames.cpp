@@ -47,8 +47,12 @@ TEST(BadFrames, EveryMethodPredictsAndStaysFinite) {
       const int64_t n = f.num_points();
       ASSERT_TRUE(r.prob3d.defined()) << name << " on " << what;
       EXPECT_EQ(r.prob3d.size(0), n) << name << " on " << what;
-      if (f.image.defined() && n > 0) EXPECT_TRUE(r.prob2d.defined()) << name << " on " << what;
-      if (!f.image.defined()) EXPECT_FALSE(r.prob2d.defined() && r.prob2d.size(0) > 0) << name << " on " << what;
+      if (f.image.defined() && n > 0) {
+        EXPECT_TRUE(r.prob2d.defined()) << name << " on " << what;
+      }
+      if (!f.image.defined()) {
+        EXPECT_FALSE(r.prob2d.defined() && r.prob2d.size(0) > 0) << name << " on " << what;
+      }
       EXPECT_TRUE(finite(r.prob2d) && finite(r.prob3d)) << name << " on " << what;
       EXPECT_TRUE(std::isfinite(r.loss)) << name << " on " << what;
       // A normal frame after the bad one still gives finite output.

@@ -37,3 +37,41 @@ TEST(ComacAllocations, WarmFrameLoopAllocatesNothing) {
   EXPECT_EQ(test::operator_new_calls() - news, 0u) << "operator new calls in a warm frame loop";
   EXPECT_EQ(StoragePool::global().stats().os_allocations - blocks, 0u) << "new storage blocks in a warm loop";
 }
+
+// A later domain brings larger frames than the warm-up saw (the soak's case): with the pool's
+// frame headroom (StoragePool::end_frame) frames 15% larger take nothing new from the system.
+TEST(ComacAllocations, LargerFramesWithinTheHeadroomTakeNothingNew) {
+  models::SourceModel src = test::tiny_source(11);
+  methods::ComacSettings s;
+  s.n_q = 32;
+  s.n_enq = 8;
+  s.tau_cf = 0.0;
+  s.lr = 1e-3;
+  s.resize = {0.5, 0.75};
+  s.rotate = {90, 180};
+  methods::ComacMethod m(src, s, 3);
+  Rng rng(13);
+  std::vector<data::Frame> small, large;
+  for (int i = 0; i < 4; ++i) small.push_back(test::random_frame(rng, 300));
+  for (int i = 0; i < 4; ++i) large.push_back(test::random_frame(rng, 345));
+  StoragePool& pool = StoragePool::global();
+  const double headroom = pool.headroom();
+  pool.set_headroom(0.5);
+  auto run = [&](std::vector<data::Frame>& frames) {
+    for (auto& f : frames) {
+      pool.begin_frame();
+      m.step(f);
+      ag::tape().reset();
+      pool.end_frame();
+    }
+  };
+  for (int warm = 0; warm < 2; ++warm) run(small);
+  const uint64_t news = test::operator_new_calls();
+  const PoolStats before = pool.stats();
+  run(large);
+  const PoolStats after = pool.stats();
+  EXPECT_EQ(test::operator_new_calls() - news, 0u) << "operator new calls on larger frames";
+  EXPECT_EQ((after.os_allocations - after.reservations) - (before.os_allocations - before.reservations), 0u)
+      << "storage blocks taken inside the larger frames";
+  pool.set_headroom(headroom);
+}

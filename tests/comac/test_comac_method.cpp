@@ -24,11 +24,6 @@ ComacSettings small_settings() {
   return s;
 }
 bool finite(const Tensor& t) { return !t.defined() || kernels::count_nonfinite(t.data(), t.numel()) == 0; }
-std::vector<Tensor> snapshot(const ag::Module& m) {
-  std::vector<Tensor> v;
-  for (auto& np : m.named_parameters()) v.push_back(np.param->value().clone());
-  return v;
-}
 }  // namespace
 
 TEST(ComacMethod, StepsStayFiniteUpdateStudentAndFollowEma) {

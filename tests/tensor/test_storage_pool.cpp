@@ -81,7 +81,7 @@ TEST(StoragePool, RandomBlocksNeverOverlapAndKeepTheirBytes) {
   StoragePool pool;
   std::mt19937 rng(7);
   std::uniform_int_distribution<int> kind(0, 9);
-  std::uniform_int_distribution<size_t> small(1, 4096), large(4097, 3 * MiB);
+  std::uniform_int_distribution<size_t> small(1, 1024), large(1025, 3 * MiB);
   std::vector<Live> live;
   std::map<uintptr_t, uintptr_t> spans;  // start -> end of live blocks
   for (int op = 0; op < 3000; ++op) {
@@ -176,19 +176,22 @@ TEST(StoragePool, EndFrameKeepsHeadroomForLargerFrames) {
   PoolStats s = pool.stats();
   EXPECT_GE(s.frame_transient, 30 * MiB);
   EXPECT_LT(s.frame_transient, 32 * MiB);
-  EXPECT_EQ(s.reservations, 1u);
+  // One chunk for the large headroom, and two slabs for each small class (this test takes no
+  // small block, so every slab is a reservation).
+  const uint64_t reserved = s.reservations - (s.slabs);
+  EXPECT_EQ(reserved, 1u);
   EXPECT_GE(s.bytes_cached, s.frame_transient * 3 / 2);
   const uint64_t os = taken_in_frames();
   pool.begin_frame();  // 17% larger: no new memory, and above (1 + headroom / 2) x: no top-up
   give_back(pool, take(pool, mixed_sizes(35 * MiB, 4)));
   pool.end_frame();
   EXPECT_EQ(taken_in_frames(), os) << "within the headroom";
-  EXPECT_EQ(pool.stats().reservations, 1u);
+  EXPECT_EQ(pool.stats().reservations - pool.stats().slabs, 1u);
   pool.begin_frame();  // 30% larger: still no new memory; the headroom is topped up after it
   give_back(pool, take(pool, mixed_sizes(39 * MiB, 6)));
   pool.end_frame();
   EXPECT_EQ(taken_in_frames(), os) << "within the headroom";
-  EXPECT_EQ(pool.stats().reservations, 2u);
+  EXPECT_EQ(pool.stats().reservations - pool.stats().slabs, 2u);
   EXPECT_GE(pool.stats().bytes_cached, pool.stats().frame_transient * 3 / 2);
   pool.begin_frame();
   give_back(pool, take(pool, mixed_sizes(90 * MiB, 5)));
@@ -198,24 +201,29 @@ TEST(StoragePool, EndFrameKeepsHeadroomForLargerFrames) {
   EXPECT_THROW(pool.set_headroom(-1), Error);
 }
 
-// Small classes keep at least (1 + headroom / 2) x the most blocks a frame held at once: a
-// frame holding 20% more small blocks than the first takes no slab from the system.
+// Small classes keep the most blocks a frame held at once plus headroom x that (at least two
+// slabs): a frame holding 20% more small blocks than the first takes no slab from the system.
 TEST(StoragePool, EndFrameKeepsHeadroomForSmallBlocks) {
   StoragePool pool;
   pool.set_headroom(0.5);
-  auto frame = [&](size_t n) {
+  auto frame = [&](size_t n, size_t bytes) {
     pool.begin_frame();
-    give_back(pool, take(pool, std::vector<size_t>(n, 300)));
+    give_back(pool, take(pool, std::vector<size_t>(n, bytes)));
     pool.end_frame();
   };
-  frame(130);  // 5 slabs of 32 (160 blocks) < 1.25 x 130: topped up to 1.5 x 130 (7 slabs)
-  const uint64_t in_frames = pool.stats().os_allocations - pool.stats().reservations;
-  EXPECT_EQ(pool.stats().reservations, 2u);
+  auto taken_in_frames = [&] { return pool.stats().os_allocations - pool.stats().reservations; };
+  frame(130, 300);  // 5 slabs of 32 (160 blocks) < 130 + 65 / 2: topped up to >= 130 + 65 (7 slabs)
+  const uint64_t in_frames = taken_in_frames();
+  EXPECT_EQ(pool.stats().reservations, 2u + 2 * 8) << "two slabs in each of the 8 other classes";
   EXPECT_EQ(pool.stats().frame_transient, 0u) << "small blocks are not counted as large bytes";
-  frame(160);
-  EXPECT_EQ(pool.stats().os_allocations - pool.stats().reservations, in_frames);
-  frame(400);
-  EXPECT_GT(pool.stats().os_allocations - pool.stats().reservations, in_frames) << "beyond the headroom";
+  frame(160, 300);
+  EXPECT_EQ(taken_in_frames(), in_frames);
+  frame(400, 300);
+  EXPECT_GT(taken_in_frames(), in_frames) << "beyond the headroom";
+  // A class never used so far has two slabs spare: 60 blocks of it in one frame take none.
+  const uint64_t few = taken_in_frames();
+  frame(60, 1000);
+  EXPECT_EQ(taken_in_frames(), few);
 }
 
 // trim() returns chunks with nothing live in them and keeps the others and the small slabs.
