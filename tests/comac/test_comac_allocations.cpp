@@ -8,10 +8,9 @@
 
 using namespace comac;
 
-// The steady-state frame loop does no heap allocation once warmed up: no operator new, no new
-// block from the system for tensor storage.
-TEST(ComacAllocations, WarmFrameLoopAllocatesNothing) {
-  models::SourceModel src = test::tiny_source(11);
+namespace {
+// Small queues, every point a pseudo-label candidate (random nets are never confident).
+methods::ComacSettings small_settings() {
   methods::ComacSettings s;
   s.n_q = 32;
   s.n_enq = 8;
@@ -19,7 +18,15 @@ TEST(ComacAllocations, WarmFrameLoopAllocatesNothing) {
   s.lr = 1e-3;
   s.resize = {0.5, 0.75};
   s.rotate = {90, 180};
-  methods::ComacMethod m(src, s, 3);
+  return s;
+}
+}  // namespace
+
+// The steady-state frame loop does no heap allocation once warmed up: no operator new, no new
+// block from the system for tensor storage.
+TEST(ComacAllocations, WarmFrameLoopAllocatesNothing) {
+  models::SourceModel src = test::tiny_source(11);
+  methods::ComacMethod m(src, small_settings(), 3);
   Rng rng(12);
   std::vector<data::Frame> frames;
   for (int i = 0; i < 4; ++i) frames.push_back(test::random_frame(rng, 300));
@@ -42,14 +49,7 @@ TEST(ComacAllocations, WarmFrameLoopAllocatesNothing) {
 // frame headroom (StoragePool::end_frame) frames 15% larger take nothing new from the system.
 TEST(ComacAllocations, LargerFramesWithinTheHeadroomTakeNothingNew) {
   models::SourceModel src = test::tiny_source(11);
-  methods::ComacSettings s;
-  s.n_q = 32;
-  s.n_enq = 8;
-  s.tau_cf = 0.0;
-  s.lr = 1e-3;
-  s.resize = {0.5, 0.75};
-  s.rotate = {90, 180};
-  methods::ComacMethod m(src, s, 3);
+  methods::ComacMethod m(src, small_settings(), 3);
   Rng rng(13);
   std::vector<data::Frame> small, large;
   for (int i = 0; i < 4; ++i) small.push_back(test::random_frame(rng, 300));
