@@ -309,7 +309,7 @@ void StoragePool::end_frame() {
   }
   // Every small class keeps at least two slabs spare, used so far or not: tensors of a deep
   // level (a few voxels, a kernel map's few pairs) move to another class when a frame grows,
-  // and a class's count can jump by more than any fraction of its few. All nine cost 336 KiB.
+  // and a class's count can jump by more than any fraction of its few. All nine: about 330 KiB.
   for (int i = 0; i < kSmallClasses; ++i) {
     SmallClass& c = small_[i];
     c.max_peak = std::max(c.max_peak, c.frame_peak);
