@@ -1,5 +1,8 @@
 #include "comac/version.h"
 
+#include "comac/data/sim/scene.h"
+#include "tensor/threads.h"
+
 namespace comac {
 const char* version() {
 #ifdef COMAC_VERSION
@@ -7,5 +10,15 @@ const char* version() {
 #else
   return "unknown";
 #endif
+}
+
+json::Value build_json() {
+  json::Value b = json::Value::object();
+  b["version"] = version();
+  b["arch"] = build_arch();
+  b["simd"] = build_simd();
+  b["embree_isa"] = data::sim::embree_isa();
+  b["threads"] = static_cast<int64_t>(num_threads());
+  return b;
 }
 }  // namespace comac

@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
-# Builds comac and runs every test: the default (-march=native) build in full, the portable
-# build on the tensor and kernel suites, the libFuzzer targets for a bounded time (clang,
-# COMAC_FUZZ), then the suite once more under AddressSanitizer + UndefinedBehaviorSanitizer
-# (COMAC_SANITIZE). Exit code is non-zero on any failure; each phase prints its time.
+# Builds comac and runs every test: the default (-march=native) build in full, with the
+# simulator's tests once per Embree ISA this CPU runs, then the main job in a short mode
+# (`comac demo --frames 3`: an abort of the main job fails the run); the portable build
+# (COMAC_NATIVE=OFF, what a 128-bit-SIMD device gets) on the whole suite but the soak; the
+# libFuzzer targets for a bounded time (clang, COMAC_FUZZ); then the suite once more under
+# AddressSanitizer + UndefinedBehaviorSanitizer (COMAC_SANITIZE). Exit code is non-zero on any
+# failure; each phase prints its time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
 jobs=${COMAC_BUILD_JOBS:-2}
+# ccache keys on paths relative to the checkout, so a fresh clone elsewhere reuses the cache.
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 fuzz_seconds=${COMAC_FUZZ_SECONDS:-25}
 # Tests run two at a time (-j2) with one thread each, so the two cores are never oversubscribed;
 # the tests that compare thread counts set theirs explicitly.
@@ -21,11 +26,16 @@ cmake --build build -j"$jobs"
 (cd build && COMAC_THREADS=1 ctest --output-on-failure -j"$jobs" -LE soak)
 phase_done
 
-phase "portable build (COMAC_NATIVE=OFF): tensor and kernel tests"
-cmake -S . -B build-portable -G Ninja -DCMAKE_BUILD_TYPE=Release -DCOMAC_NATIVE=OFF \
-      -DCOMAC_TEST_SCOPE=kernels -DCOMAC_BUILD_BENCH=OFF >/dev/null
-cmake --build build-portable -j"$jobs" --target test_tensor test_kernels
-(cd build-portable && COMAC_THREADS=1 ctest --output-on-failure -j"$jobs" -L 'tensor|kernels')
+phase "main job, short (comac demo --frames 3, the committed checkpoint, native build)"
+build/bin/comac demo --frames 3
+phase_done
+
+# The per-ISA Embree runs are left to the native phase: Embree picks its kernels at run time,
+# whatever -march comac was built with.
+phase "portable build (COMAC_NATIVE=OFF): all tests but soak"
+cmake -S . -B build-portable -G Ninja -DCMAKE_BUILD_TYPE=Release -DCOMAC_NATIVE=OFF -DCOMAC_TEST_SCOPE=all -DCOMAC_BUILD_BENCH=OFF >/dev/null
+cmake --build build-portable -j"$jobs"
+(cd build-portable && COMAC_THREADS=1 ctest --output-on-failure -j"$jobs" -LE 'soak|embree')
 phase_done
 
 phase "fuzz build (clang, COMAC_FUZZ=ON): each fuzzer over its corpus, then ${fuzz_seconds} s of fresh fuzzing"
@@ -39,9 +49,9 @@ phase_done
 
 # Last, so that ctest's summary closes the log. The install test is left out: its consumer
 # project links the instrumented static libraries without the sanitizer runtimes.
-phase "sanitizer build (COMAC_SANITIZE=ON: ASan + UBSan, UB aborts): all tests but soak and install"
+phase "sanitizer build (COMAC_SANITIZE=ON: ASan + UBSan, UB aborts): all tests but soak, install and the per-ISA Embree runs"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release -DCOMAC_SANITIZE=ON -DCOMAC_BUILD_BENCH=OFF >/dev/null
 cmake --build build-asan -j"$jobs"
 (cd build-asan && COMAC_THREADS=1 ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1 \
-   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j"$jobs" -LE 'soak|install')
+   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j"$jobs" -LE 'soak|install|embree')
 phase_done

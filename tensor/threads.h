@@ -21,5 +21,10 @@ int threads_from_env();
 void ensure_passive_wait_policy(int argc, char** argv);
 // Names the instruction set the library was built for ("native" or the portable -march).
 const char* build_arch();
+// The widest SIMD level the compiler was allowed to use in this build (from its predefined
+// macros, so "native" resolves to what this build's host had): "avx512", "avx2", "avx",
+// "sse4.2" or "sse2". Results differ in their last bits between levels (GEMM and the
+// reductions vectorise differently), never between thread counts.
+const char* build_simd();
 
 }  // namespace comac

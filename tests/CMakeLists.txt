@@ -31,6 +31,17 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
   target_include_directories(test_sparse_conv PRIVATE /usr/include/suitesparse)
   comac_add_test_suite(autograd comac_autograd)
   comac_add_test_suite(comac comac_lib)
+  # The simulator's tests once more under each Embree ISA (COMAC_EMBREE_ISA), with every ray
+  # packet's lanes poisoned until filled (COMAC_SIM_POISON_RAYS): Embree takes another kernel
+  # path per ISA, and a lane left undefined trips some of them only. An ISA this CPU lacks
+  # skips its run (tests/comac/data/test_embree_packets.cpp).
+  foreach(isa default sse2 sse4.2 avx avx2 avx512)
+    gtest_discover_tests(test_comac TEST_PREFIX "embree_${isa}."
+      TEST_FILTER "EmbreePackets.*:Simulator.*:Probe.*:SemanticKittiLayout.*"
+      EXTRA_ARGS --comac-env=COMAC_EMBREE_ISA=${isa} --comac-env=COMAC_SIM_POISON_RAYS=1
+      PROPERTIES LABELS embree ENVIRONMENT "COMAC_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
+      DISCOVERY_TIMEOUT 60)
+  endforeach()
 endif()
 
 # The library installs as a CMake package that another project can find_package() and link.

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::AddCustomContext("comac_arch", comac::build_arch());
+  benchmark::AddCustomContext("comac_simd", comac::build_simd());
   benchmark::AddCustomContext("omp_wait_policy", std::getenv("OMP_WAIT_POLICY"));
   benchmark::AddCustomContext("comac_default_threads", std::to_string(comac::num_threads()));
   benchmark::RunSpecifiedBenchmarks();

@@ -1,3 +1,4 @@
+#include "comac/version.h"
 #include "comac/cli/adapt_common.h"
 
 #include <cmath>
@@ -132,6 +133,7 @@ void write_results(const std::string& dir, const std::string& stem, const std::v
   json::Value arr = json::Value::array();
   for (auto& r : rows) arr.push_back(methods::run_json(r, classes));
   v["results"] = arr;
+  v["build"] = build_json();
   json::write_file(dir + "/" + stem + ".json", v);
   ag::write_file_atomic(dir + "/" + stem + ".csv", methods::table1_csv(rows));
   ag::write_file_atomic(dir + "/" + stem + ".md", methods::table1_markdown(rows));

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "comac/version.h"
 #include "comac/cli/args.h"
 #include "comac/cli/progress.h"
 #include "comac/data/stream.h"
@@ -101,6 +102,7 @@ int cmd_eval(int argc, char** argv) {
     v["checkpoint"] = args.get("ckpt");
     v["stream"] = cfg.name;
     v["norm"] = norm;
+    v["build"] = build_json();
     json::write_file(args.get("json"), v);
   }
   return 0;

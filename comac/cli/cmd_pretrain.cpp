@@ -2,6 +2,7 @@
 // validates them, computes the source statistics and writes one checkpoint.
 #include <cstdio>
 
+#include "comac/version.h"
 #include "comac/cli/args.h"
 #include "comac/cli/progress.h"
 #include "comac/train/pretrain.h"
@@ -44,6 +45,7 @@ int cmd_pretrain(int argc, char** argv) {
               100 * r.validation.cxm.miou());
   json::Value v = json::Value::object();
   v["preset"] = models::preset_to_json(preset);
+  v["build"] = build_json();
   v["seconds"] = r.seconds;
   v["iterations"] = r.iterations;
   v["validation"] = r.model.validation;

@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "autograd/tape.h"
+#include "comac/version.h"
 #include "comac/cli/adapt_common.h"
 #include "comac/cli/args.h"
 #include "comac/eval/segment_eval.h"
@@ -131,6 +132,7 @@ int cmd_soak(int argc, char** argv) {
   v["skipped_updates"] = skipped;
   v["xm_miou"] = 100 * scores.cxm.miou();
   v["pass"] = ok_mem && ok_alloc && ok_time;
+  v["build"] = build_json();
   json::write_file(args.get("json").empty() ? "runs/soak.json" : args.get("json"), v);
   return ok_mem && ok_alloc && ok_time ? 0 : 1;
 }

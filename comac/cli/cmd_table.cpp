@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "comac/version.h"
 #include "comac/cli/adapt_common.h"
 #include "comac/cli/args.h"
 #include "comac/cli/job_pool.h"
@@ -159,6 +160,7 @@ int cmd_table(int argc, char** argv) {
   json::Value all = json::Value::object();
   all["command_line"] = command_line(argc, argv, "comac table");
   all["commit"] = git_commit();
+  all["build"] = build_json();
   all["preset"] = models::preset_to_json(base);
   std::string md = "# comac results: preset " + base.name + "\n\nCommand: `" + all.at("command_line").as_string() +
                    "`  \nCommit: `" + all.at("commit").as_string() + "`  \nThreads per run: " +

@@ -40,6 +40,10 @@ Stream::Stream(StreamConfig config, const StreamOptions& o) : config_(std::move(
     config_.sequences = keep;
   }
   if (o.reverse) std::reverse(config_.sequences.begin(), config_.sequences.end());
+  // A folder's sequence holds what is on disk: its count is the frames it has, not the cap
+  // it was given (total_frames and current_sequence().frames tell the truth).
+  for (auto& s : config_.sequences)
+    if (!s.path.empty()) s.frames = std::min(s.frames, kitti::count_sequence_frames(s.path));
 }
 
 Stream::~Stream() = default;

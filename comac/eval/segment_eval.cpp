@@ -72,15 +72,23 @@ std::string miou_table_markdown(const std::vector<SequenceScores>& seqs, bool wi
   t += " Avg |\n|---|";
   for (size_t i = 0; i <= seqs.size(); ++i) t += "---|";
   t += "\n";
+  // A modality with no prediction in a sequence (no image: no 2D) is n/a there, and the
+  // average is over the sequences that had it.
   auto row = [&](const char* name, auto get) {
     std::string r = std::string("| ") + name + " |";
     double sum = 0.0;
+    int n = 0;
     for (auto& s : seqs) {
-      double v = get(s.scores).miou();
-      sum += v;
-      r += " " + pct(v) + " |";
+      const Confusion& c = get(s.scores);
+      if (!has_predictions(c)) {
+        r += " n/a |";
+        continue;
+      }
+      sum += c.miou();
+      ++n;
+      r += " " + pct(c.miou()) + " |";
     }
-    r += " " + pct(seqs.empty() ? 0.0 : sum / seqs.size()) + " |\n";
+    r += " " + (n ? pct(sum / n) : std::string("n/a")) + " |\n";
     return r;
   };
   if (with_2d_3d) {
@@ -95,16 +103,18 @@ json::Value scores_json(const std::vector<SequenceScores>& seqs, const data::Cla
   json::Value out = json::Value::object();
   json::Value arr = json::Value::array();
   double sum[4] = {0, 0, 0, 0};
+  int count[4] = {0, 0, 0, 0};
+  const char* names[4] = {"2d", "3d", "xm", "pseudo_label"};
   for (auto& s : seqs) {
     json::Value v = json::Value::object();
     v["name"] = s.name;
     v["frames"] = s.frames;
     v["points"] = s.points;
     const Confusion* cs[4] = {&s.scores.c2d, &s.scores.c3d, &s.scores.cxm, &s.scores.cpl};
-    const char* names[4] = {"2d", "3d", "xm", "pseudo_label"};
     for (int m = 0; m < 4; ++m) {
       json::Value mv = json::Value::object();
-      mv["miou"] = 100.0 * cs[m]->miou();
+      const bool has = has_predictions(*cs[m]);
+      mv["miou"] = has ? json::Value(100.0 * cs[m]->miou()) : json::Value();  // null: no input
       json::Value per = json::Value::object();
       for (int c = 0; c < cs[m]->classes(); ++c) {
         double iou = cs[m]->iou(c);
@@ -112,14 +122,13 @@ json::Value scores_json(const std::vector<SequenceScores>& seqs, const data::Cla
       }
       mv["iou"] = per;
       v[names[m]] = mv;
-      sum[m] += cs[m]->miou();
+      if (has) sum[m] += cs[m]->miou(), ++count[m];
     }
     arr.push_back(v);
   }
   out["sequences"] = arr;
   json::Value avg = json::Value::object();
-  const char* names[4] = {"2d", "3d", "xm", "pseudo_label"};
-  for (int m = 0; m < 4; ++m) avg[names[m]] = seqs.empty() ? 0.0 : 100.0 * sum[m] / seqs.size();
+  for (int m = 0; m < 4; ++m) avg[names[m]] = count[m] ? json::Value(100.0 * sum[m] / count[m]) : json::Value();
   out["average_miou"] = avg;
   return out;
 }

@@ -32,7 +32,10 @@ Tensor softmax_rows(const Tensor& logits);
 // the other alone gives xM), the frame's labels [N].
 void score_frame(ModalityScores& s, const Tensor& prob2d, const Tensor& prob3d, const IntTensor& labels);
 
-// Table of mIoU (percent) per sequence, one row per modality, and the average column.
+// True when the modality predicted at least one point (a frame without an image has no 2D).
+inline bool has_predictions(const Confusion& c) { return c.total() > 0; }
+// Table of mIoU (percent) per sequence, one row per modality, and the average column; n/a
+// where a modality predicted nothing (also null in the JSON).
 std::string miou_table_markdown(const std::vector<SequenceScores>& seqs, bool with_2d_3d = true);
 json::Value scores_json(const std::vector<SequenceScores>& seqs, const data::ClassSet& classes);
 // Per-class IoU table of one confusion set (source validation).

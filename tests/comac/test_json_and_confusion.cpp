@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "comac/eval/confusion.h"
+#include "comac/eval/segment_eval.h"
 #include "comac/util/json.h"
 #include "tensor/error.h"
 
@@ -63,4 +64,37 @@ TEST(Confusion, HandComputedIoU) {
   int32_t bad[1] = {7}, ok[1] = {0};
   EXPECT_THROW(c.add(ok, bad, 1), Error);
   EXPECT_THROW(c.add(bad, ok, 1), Error);
+}
+
+// A sequence without images (labels-only scans) scores no 2D: the table says n/a, the JSON
+// null, and xM is the 3D prediction; a sequence with both is averaged only where 2D exists.
+TEST(SegmentEval, AModalityWithoutInputIsNotApplicableNotZero) {
+  using namespace comac::eval;
+  const int64_t n = 4, C = data::kNumClasses;
+  IntTensor labels = IntTensor::empty({n});
+  Tensor p3 = Tensor::zeros({n, C}), p2 = Tensor::zeros({n, C});
+  for (int64_t i = 0; i < n; ++i) {
+    labels[i] = static_cast<int32_t>(i % 2);
+    p3[i * C + (i % 2)] = 1.0f;  // 3D right everywhere
+    p2[i * C + 0] = 1.0f;        // 2D says class 0 everywhere
+  }
+  std::vector<SequenceScores> seqs(2);
+  seqs[0].name = "scans";
+  score_frame(seqs[0].scores, Tensor(), p3, labels);
+  seqs[1].name = "camera";
+  score_frame(seqs[1].scores, p2, p3, labels);
+  const std::string md = miou_table_markdown(seqs);
+  // 2D on "camera": class 0 IoU 2/4, class 1 IoU 0, the other classes empty (zero, as xMUDA).
+  const double miou2 = 100.0 * seqs[1].scores.c2d.miou();
+  char want[64];
+  std::snprintf(want, sizeof want, "| 2D | n/a | %.1f | %.1f |", miou2, miou2);
+  EXPECT_NE(md.find(want), std::string::npos) << md;
+  EXPECT_NE(md.find("| 3D |"), std::string::npos);
+  json::Value v = scores_json(seqs, data::s2s_classes());
+  EXPECT_TRUE(v.at("sequences")[0].at("2d").at("miou").is_null());
+  EXPECT_NEAR(v.at("sequences")[1].at("2d").at("miou").as_number(), miou2, 1e-9);
+  EXPECT_NEAR(v.at("average_miou").at("2d").as_number(), miou2, 1e-9) << "averaged over the sequence that had 2D";
+  EXPECT_NEAR(v.at("sequences")[0].at("xm").at("miou").as_number(), v.at("sequences")[0].at("3d").at("miou").as_number(),
+              1e-12);
+  EXPECT_TRUE(v.at("average_miou").at("pseudo_label").is_null()) << "no pseudo-labels were scored";
 }

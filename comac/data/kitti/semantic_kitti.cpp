@@ -51,21 +51,20 @@ void fill_points_in_view(Frame& frame, const Tensor& scan, const std::vector<uin
   frame.width = width;
 }
 
-namespace {
-int64_t count_frames(const std::string& velodyne_dir) {
+int64_t count_sequence_frames(const std::string& sequence_dir) {
+  const std::string velodyne_dir = sequence_dir + "/velodyne";
   COMAC_CHECK(fs::is_directory(velodyne_dir), "SemanticKITTI sequence: no folder ", velodyne_dir);
   int64_t n = 0;
   while (fs::exists(velodyne_dir + "/" + frame_file(n, "bin"))) ++n;
   return n;
 }
-}  // namespace
 
 SemanticKittiSequence::SemanticKittiSequence(std::string dir, const ClassSet& classes, std::string name,
                                              ImageSize no_image_size)
     : dir_(std::move(dir)), name_(std::move(name)), classes_(&classes), no_image_size_(no_image_size) {
   if (name_.empty()) name_ = fs::path(dir_).filename().string();
   calib_ = read_odometry_calib(dir_ + "/calib.txt");
-  num_frames_ = count_frames(dir_ + "/velodyne");
+  num_frames_ = count_sequence_frames(dir_);
 }
 
 void SemanticKittiSequence::load(int64_t index, Frame& out) const {

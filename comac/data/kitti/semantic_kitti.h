@@ -59,5 +59,7 @@ class SemanticKittiWriter {
 };
 
 std::string frame_file(int64_t index, const char* ext);  // "000042.bin"
+// Frames of a sequence folder: velodyne/000000.bin, 000001.bin, ... up to the first gap.
+int64_t count_sequence_frames(const std::string& sequence_dir);
 
 }  // namespace comac::data::kitti

@@ -81,7 +81,7 @@ void render_camera(float* image, int32_t* raw_labels, float* depth, std::vector<
   const int64_t tiles_y = (H + 3) / 4, tiles_x = (W + 3) / 4;
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
   for (int64_t ty = 0; ty < tiles_y; ++ty) {
-    RayPacket16 rays, shadows;
+    RayPacket16 rays = new_ray_packet(), shadows = new_ray_packet();
     Hit hits[16];
     bool got[16], blocked[16];
     Vec3 view[16], pos[16];

@@ -51,7 +51,7 @@ void cast_lidar(std::vector<LidarPoint>& out, std::vector<LidarPoint>& slots, st
   for (int64_t b = 0; b < beams; ++b) {
     const float el = deg2rad(lidar.elevations_deg[b]);
     const float ce = std::cos(el), se = std::sin(el);
-    RayPacket16 packet;
+    RayPacket16 packet = new_ray_packet();
     Hit hits[16];
     bool got16[16];
     Vec3 dls[16], dws[16];

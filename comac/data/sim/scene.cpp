@@ -3,6 +3,7 @@
 #include <embree3/rtcore.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <mutex>
@@ -15,13 +16,30 @@ namespace comac::data::sim {
 
 namespace {
 
+constexpr const char* kEmbreeIsas[] = {"sse2", "sse4.2", "avx", "avx2", "avx512"};
+
+std::string known_isas() {
+  std::string s = "default";
+  for (const char* i : kEmbreeIsas) s += std::string(", ") + i;
+  return s;
+}
+
+// Embree's configuration string for `isa` ("default": Embree's own choice).
+std::string device_config(const std::string& isa, int threads) {
+  // Embree's own builder threads: as many as comac uses; no pinning on a shared machine.
+  std::string config = "threads=" + std::to_string(threads) + ",set_affinity=0,verbose=0";
+  if (isa != "default") config += ",isa=" + isa;
+  return config;
+}
+
 // One Embree device for the process (creating one per scene would spawn thread pools).
 RTCDevice shared_device() {
   static RTCDevice device = [] {
-    // Embree's own builder threads: as many as comac uses; no pinning on a shared machine.
-    std::string config = "threads=" + std::to_string(num_threads()) + ",set_affinity=0,verbose=0";
-    RTCDevice d = rtcNewDevice(config.c_str());
-    if (!d) throw Error(str("Embree: cannot create a device (error ", rtcGetDeviceError(nullptr), ")"));
+    const std::string isa = embree_isa();
+    COMAC_CHECK(embree_isa_supported(isa), "COMAC_EMBREE_ISA=", isa, ": this CPU cannot run Embree's ", isa,
+                " kernels");
+    RTCDevice d = rtcNewDevice(device_config(isa, num_threads()).c_str());
+    if (!d) throw Error(str("Embree: cannot create a device for ISA ", isa, " (error ", rtcGetDeviceError(nullptr), ")"));
     return d;
   }();
   return device;
@@ -33,6 +51,43 @@ void check_device(const char* what) {
 }
 
 }  // namespace
+
+std::string embree_isa() {
+  const char* v = std::getenv("COMAC_EMBREE_ISA");
+  if (!v || !*v) return "default";
+  const std::string isa = v;
+  bool known = isa == "default";
+  for (const char* i : kEmbreeIsas) known = known || isa == i;
+  COMAC_CHECK(known, "COMAC_EMBREE_ISA='", isa, "': expected one of ", known_isas());
+  return isa;
+}
+
+bool embree_isa_supported(const std::string& isa) {
+  if (isa == "default") return true;
+  // Embree itself knows which kernels this CPU runs: a device for an ISA it lacks fails with
+  // RTC_ERROR_UNSUPPORTED_CPU.
+  RTCDevice d = rtcNewDevice(device_config(isa, 1).c_str());
+  if (!d) return false;
+  rtcReleaseDevice(d);
+  return true;
+}
+
+RayPacket16 new_ray_packet() {
+  static const bool poison = [] {
+    const char* v = std::getenv("COMAC_SIM_POISON_RAYS");
+    return v && std::string(v) == "1";
+  }();
+  RayPacket16 p{};
+  if (poison) {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (int k = 0; k < 16; ++k) {
+      p.ox[k] = p.oy[k] = p.oz[k] = p.dx[k] = p.dy[k] = p.dz[k] = nan;
+      p.tfar[k] = std::numeric_limits<float>::infinity();
+      p.tnear[k] = -1.0f;
+    }
+  }
+  return p;
+}
 
 struct Scene::Impl {
   RTCScene scene = nullptr;
@@ -103,7 +158,7 @@ void Scene::commit() {
 bool Scene::intersect(const Vec3& o, const Vec3& d, float tnear, float tfar, Hit* hit) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRayHit rh;
+  RTCRayHit rh{};
   rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
   rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
   rh.ray.tnear = tnear;
@@ -127,7 +182,7 @@ bool Scene::intersect(const Vec3& o, const Vec3& d, float tnear, float tfar, Hit
 bool Scene::occluded(const Vec3& o, const Vec3& d, float tnear, float tfar) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRay ray;
+  RTCRay ray{};
   ray.org_x = o.x, ray.org_y = o.y, ray.org_z = o.z;
   ray.dir_x = d.x, ray.dir_y = d.y, ray.dir_z = d.z;
   ray.tnear = tnear;
@@ -141,13 +196,21 @@ bool Scene::occluded(const Vec3& o, const Vec3& d, float tnear, float tfar) cons
 }
 
 namespace {
+// Every lane of the Embree packet is defined: a valid lane is the caller's ray, any other a
+// disabled one (tnear 0 > tfar -inf, unit direction, zero origin). Debian's Embree checks its
+// assertions, and its AVX2 path for 16-wide packets reads lanes the valid mask turns off.
 void fill_packet(RTCRay16& ray, int* valid, const RayPacket16& rays) {
   for (int k = 0; k < 16; ++k) {
-    valid[k] = rays.valid[k] ? -1 : 0;
-    ray.org_x[k] = rays.ox[k], ray.org_y[k] = rays.oy[k], ray.org_z[k] = rays.oz[k];
-    ray.dir_x[k] = rays.dx[k], ray.dir_y[k] = rays.dy[k], ray.dir_z[k] = rays.dz[k];
-    ray.tnear[k] = rays.tnear[k];
-    ray.tfar[k] = rays.tfar[k];
+    const bool on = rays.valid[k];
+    valid[k] = on ? -1 : 0;
+    ray.org_x[k] = on ? rays.ox[k] : 0.0f;
+    ray.org_y[k] = on ? rays.oy[k] : 0.0f;
+    ray.org_z[k] = on ? rays.oz[k] : 0.0f;
+    ray.dir_x[k] = on ? rays.dx[k] : 0.0f;
+    ray.dir_y[k] = on ? rays.dy[k] : 0.0f;
+    ray.dir_z[k] = on ? rays.dz[k] : 1.0f;
+    ray.tnear[k] = on ? rays.tnear[k] : 0.0f;
+    ray.tfar[k] = on ? rays.tfar[k] : -std::numeric_limits<float>::infinity();
     ray.time[k] = 0;
     ray.mask[k] = 0xFFFFFFFFu;
     ray.id[k] = static_cast<unsigned>(k);
@@ -157,12 +220,13 @@ void fill_packet(RTCRay16& ray, int* valid, const RayPacket16& rays) {
 }  // namespace
 
 void Scene::intersect16(const RayPacket16& rays, Hit* hits, bool* got) const {
-  alignas(64) RTCRayHit16 rh;
+  alignas(64) RTCRayHit16 rh{};
   alignas(64) int valid[16];
   fill_packet(rh.ray, valid, rays);
   for (int k = 0; k < 16; ++k) {
     rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID[k] = RTC_INVALID_GEOMETRY_ID;
   }
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
@@ -181,7 +245,7 @@ void Scene::intersect16(const RayPacket16& rays, Hit* hits, bool* got) const {
 }
 
 void Scene::occluded16(const RayPacket16& rays, bool* blocked) const {
-  alignas(64) RTCRay16 ray;
+  alignas(64) RTCRay16 ray{};
   alignas(64) int valid[16];
   fill_packet(ray, valid, rays);
   RTCIntersectContext ctx;

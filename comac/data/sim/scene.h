@@ -4,6 +4,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "comac/data/sim/part.h"
@@ -24,11 +25,25 @@ struct Hit {
 };
 
 // 16 rays traced together (a 4 x 4 pixel tile, or 16 shadow rays): Embree's packet kernels
-// share the traversal of coherent rays.
+// share the traversal of coherent rays. Only the lanes marked valid are read: Scene hands
+// Embree a disabled ray (tnear 0, tfar -inf, unit direction) in every other lane, whatever
+// this packet holds there, since some of Embree's ISA paths look at all 16 lanes.
 struct RayPacket16 {
   float ox[16], oy[16], oz[16], dx[16], dy[16], dz[16], tnear[16], tfar[16];
   bool valid[16];
 };
+
+// A packet with every lane invalid and zero. With COMAC_SIM_POISON_RAYS=1 in the environment
+// (the tests' per-ISA runs) origins and directions are NaN, tnear -1 and tfar +inf instead: a
+// lane that reached Embree so (tnear <= tfar, so not disabled) trips its assertions on every
+// ISA path that reads all lanes, and a field the caller forgets to set fails loudly.
+RayPacket16 new_ray_packet();
+
+// The Embree instruction set: COMAC_EMBREE_ISA (sse2, sse4.2, avx, avx2, avx512) selects it
+// for the process, unset or "default" lets Embree take the best this CPU has. An unknown name
+// or one this CPU lacks is a comac::Error when the first scene is built.
+std::string embree_isa();                 // what was asked: "default" when unset
+bool embree_isa_supported(const std::string& isa);  // this CPU can run it (the default always)
 
 class Scene {
  public:

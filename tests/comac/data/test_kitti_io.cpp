@@ -82,9 +82,13 @@ TEST(SemanticKittiLayout, SimulatedStreamRoundTrips) {
   // The same folder as a stream from disk.
   StreamConfig disk = parse_stream_config("sequence a path=" + root + "/sequences/01-Spring frames=10\n", "disk");
   Stream ds(disk);
+  EXPECT_EQ(ds.total_frames(), 2) << "a folder's sequence counts the frames on disk, not its cap of 10";
   Frame d;
   int n = 0;
-  while (ds.next(d)) ++n;
+  while (ds.next(d)) {
+    EXPECT_EQ(ds.current_sequence().frames, 2);
+    ++n;
+  }
   EXPECT_EQ(n, 2);
   fs::remove_all(root);
 }
