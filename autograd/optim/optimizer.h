@@ -76,8 +76,10 @@ class Sgd : public Optimizer {
   bool started_ = false;
 };
 
-// teacher <- lambda * teacher + (1 - lambda) * student, over parameters and float buffers
-// (running statistics), matched by name; the architectures must agree.
+// teacher <- lambda * teacher + (1 - lambda) * student, over every parameter and float buffer
+// (running statistics), paired by position in the module tree (the architectures must agree;
+// counts and shapes are checked). The methods blend only what the student adapts
+// (comac/methods/common/adapt_setup.h, EmaPairs).
 void ema_update(Module& teacher, const Module& student, float lambda);
 
 }  // namespace comac::ag

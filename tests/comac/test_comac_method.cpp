@@ -55,7 +55,7 @@ TEST(ComacMethod, TeacherIsTheEmaOfTheStudent) {
   ComacSettings s = small_settings();
   s.lambda_s = 0.0;
   ComacSettings s2 = s;
-  s2.predict = "student";
+  s2.predict = ComacPredict::Student;
   ComacMethod a(src, s, 1), b(src, s2, 1);
   Rng r1(5), r2(5);
   data::Frame f1 = test::random_frame(r1), f2 = test::random_frame(r1);
@@ -186,7 +186,7 @@ TEST(ComacMethod, OneAndTwoThreadsGiveTheSameBits) {
     set_num_threads(runs_of[r].threads);
     ComacSettings s = small_settings();
     ASSERT_GE(s.resize.size(), 2u);
-    s.teachers = runs_of[r].teachers;
+    s.teachers = parse_job_mode(runs_of[r].teachers, "test");
     ComacMethod m(src, s, 11);
     Rng rng(5);
     for (int it = 0; it < kFrames; ++it) {
@@ -204,4 +204,77 @@ TEST(ComacMethod, OneAndTwoThreadsGiveTheSameBits) {
       EXPECT_EQ(a.loss, b.loss) << runs_of[r].teachers << " frame " << it;
       for (int64_t i = 0; i < a.pseudo_label.numel(); ++i) ASSERT_EQ(a.pseudo_label[i], b.pseudo_label[i]);
     }
+}
+
+namespace {
+// Bitwise comparison of one network's parameters (and buffers) saved under two prefixes of
+// method states; returns the names that differ.
+std::vector<std::string> differing(const ag::Module& net, const ag::Checkpoint& a, const std::string& pa,
+                                   const ag::Checkpoint& b, const std::string& pb, bool buffers) {
+  std::vector<std::string> out;
+  for (auto& np : net.named_parameters())
+    if (!test::bitwise_equal(a.get(pa + "." + np.name), b.get(pb + "." + np.name))) out.push_back(np.name);
+  if (buffers)
+    for (auto& nb : net.named_buffers())
+      if (!test::bitwise_equal(a.get(pa + "." + nb.name), b.get(pb + "." + nb.name))) out.push_back(nb.name);
+  return out;
+}
+}  // namespace
+
+// A frame without a camera has no 2D loss: the 2D student must not move (no Adam momentum
+// step on zeroed gradients), while the 3D student still learns.
+TEST(ComacMethod, AFrameWithoutCameraLeavesThe2DStudentAlone) {
+  models::SourceModel src = test::tiny_source(7);
+  ComacMethod m(src, small_settings(), 3);
+  Rng rng(9);
+  m.step(test::random_frame(rng));
+  ag::tape().reset();
+  ag::Checkpoint before, after;
+  m.save_state(before);
+  FrameResult r = m.step(test::random_frame(rng, 300, 24, 40, /*image=*/false));
+  ag::tape().reset();
+  ASSERT_TRUE(r.updated);
+  m.save_state(after);
+  const auto moved2d = differing(*src.net2d, before, "student.net2d", after, "student.net2d", true);
+  EXPECT_TRUE(moved2d.empty()) << moved2d.size() << " 2D tensors moved, e.g. " << moved2d.front();
+  EXPECT_FALSE(differing(*src.net3d, before, "student.net3d", after, "student.net3d", false).empty());
+}
+
+// The teacher's EMA (eq. 17) runs over what the student adapts. Frozen weights (params = bn:
+// every conv weight) and the BN running statistics (never used: batch statistics) must stay
+// the source's bits; blending two equal floats, a * x + (1 - a) * x, moves a few percent of
+// them by an ulp at lambda 0.9 where the compiler does not fuse it into one FMA (the portable
+// build; with -march=native GCC's contraction happened to keep them).
+TEST(ComacMethod, TeacherEmaLeavesFrozenWeightsAndBuffersBitIdentical) {
+  models::SourceModel src = test::tiny_source(8);
+  ComacSettings s = small_settings();
+  s.params = "bn";
+  s.lambda_s = 0.9;
+  ComacMethod m(src, s, 4);
+  Rng rng(10);
+  for (int i = 0; i < 3; ++i) {
+    m.step(test::random_frame(rng));
+    ag::tape().reset();
+  }
+  ag::Checkpoint ck, source_ck;
+  m.save_state(ck);
+  source_ck.put_module("net2d", *src.net2d);
+  source_ck.put_module("net3d", *src.net3d);
+  for (const char* net : {"net2d", "net3d"}) {
+    const ag::Module& mod = std::string(net) == "net2d" ? static_cast<const ag::Module&>(*src.net2d) : *src.net3d;
+    std::vector<std::string> frozen_moved, adapted_same;
+    for (const std::string& name : differing(mod, ck, std::string("teacher.") + net, source_ck, net, true))
+      frozen_moved.push_back(name);
+    // Split what moved into norm-affine parameters (adapted) and everything else (frozen).
+    std::vector<std::string> bad;
+    for (const std::string& name : frozen_moved) {
+      bool adapted = false;
+      for (auto* p : mod.parameters(ag::ParamGroup::NormAffine))
+        for (auto& np : mod.named_parameters())
+          if (np.param == p && np.name == name) adapted = true;
+      if (!adapted) bad.push_back(name);
+    }
+    EXPECT_TRUE(bad.empty()) << net << ": " << bad.size() << " frozen tensors moved, e.g. " << bad.front();
+    EXPECT_FALSE(frozen_moved.empty()) << net << ": the adapted norm parameters follow the student";
+  }
 }

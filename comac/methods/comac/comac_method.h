@@ -7,13 +7,14 @@
 // (eq. 17); centroids = queue means. The prediction scored for a frame is made before its
 // update (I-Test).
 #pragma once
-#include <exception>
 #include <vector>
 
 #include "comac/methods/comac/comac_settings.h"
-#include "comac/models/net_output.h"
+#include "comac/methods/common/adapted_model.h"
+#include "comac/methods/common/job_scheduler.h"
+#include "comac/methods/common/view_teacher.h"
 #include "comac/methods/method.h"
-#include "autograd/optim/optimizer.h"
+#include "comac/models/net_output.h"
 #include "kernels/comac/class_queues.h"
 
 namespace comac::methods {
@@ -55,30 +56,23 @@ class ComacMethod : public Method {
     models::NetOutput raw;
     std::vector<models::NetOutput> views;
   };
-  // One teacher forward: modality m, view v (-1: the raw input).
-  models::NetOutput teacher_forward(int m, int v, const data::Frame& f);
-  // Job j of a frame's teacher forwards into fw_ (see teachers()): 0 the 3D side, then 2D.
+  // Job j of a frame's teacher forwards into fw_: 0 the whole 3D side (a Net3D call keeps
+  // per-call state, its kernel-map cache), then the 2D raw input and views, longest first.
   void teacher_job(int j, const data::Frame& f, StageTimer& timer);
   // eq. 3-7 for modality m from fw_ (then released).
   TeacherOut teacher_out(int m, const data::Frame& f);
-  void teachers(const data::Frame& f, TeacherOut* t);  // both modalities, as jobs when threads allow
+  void teachers(const data::Frame& f, TeacherOut* t);  // both modalities
   void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
-  void update_queues(int m, const Tensor& anchors, const IntTensor& cls, const IntTensor& counts, bool restore);
-  FrameResult empty_result(const data::Frame& f) const;
+  void update_queues(int m, const Tensor& anchors, const IntTensor& counts, bool restore);
   double map_build_ms();  // both 3D nets' map-building time so far
 
   ComacSettings s_;
-  models::SourceModel student_, teacher_;
-  std::unique_ptr<ag::Adam> opt_;
+  TeacherStudent ts_;  // the student with one Adam per modality, its EMA teacher
+  ViewSet views_;
   Modality mod_[2];
-  static constexpr int kMaxTeacherThreads = 8;
   Forwards fw_[2];
-  std::vector<int> order2d_;                       // the 2D jobs' views (-1: raw), longest first
-  std::vector<std::exception_ptr> job_error_;      // per teacher job
-  StageTimer side_timer_[kMaxTeacherThreads];      // the jobs' stages per thread, merged into timer_
-  int trial_frames_ = 0;                           // "auto": frames of the in-turn / pooled trial
-  double trial_ms_[2] = {0, 0};                    // their timed teacher phase: in turn, pooled
-  bool pooled_ = false;                            // the teacher jobs run over the team from then on
+  std::vector<int> order2d_;  // the 2D jobs' views (-1: raw), longest first
+  JobScheduler jobs_;
   Rng rng_;
   int64_t K_;
   int64_t frames_ = 0, restores_ = 0, enqueues_ = 0;

@@ -4,6 +4,18 @@
 
 namespace comac::methods {
 
+namespace {
+const char* predict_name(ComacPredict p) {
+  switch (p) {
+    case ComacPredict::Teacher: return "teacher";
+    case ComacPredict::Student: return "student";
+    case ComacPredict::Impa: return "impa";
+    case ComacPredict::Xmpf: return "xmpf";
+  }
+  return "teacher";
+}
+}  // namespace
+
 ComacSettings ComacSettings::from_json(const json::Value& v, const std::string& where) {
   ComacSettings s;
   if (v.is_null()) return s;
@@ -49,12 +61,18 @@ ComacSettings ComacSettings::from_json(const json::Value& v, const std::string& 
   s.renorm_aug_feature = r.boolean("renorm_aug_feature", s.renorm_aug_feature);
   s.renorm_centroids = r.boolean("renorm_centroids", s.renorm_centroids);
   s.renorm_source_samples = r.boolean("renorm_source_samples", s.renorm_source_samples);
-  s.predict = r.string("predict", s.predict);
-  COMAC_CHECK(s.predict == "teacher" || s.predict == "student" || s.predict == "impa" || s.predict == "xmpf", where,
-              ": predict '", s.predict, "', expected teacher, student, impa or xmpf");
-  s.teachers = r.string("teachers", s.teachers);
-  COMAC_CHECK(s.teachers == "auto" || s.teachers == "on" || s.teachers == "off", where, ": teachers '", s.teachers,
-              "', expected auto, on or off");
+  const std::string predict = r.string("predict", predict_name(s.predict));
+  if (predict == "teacher")
+    s.predict = ComacPredict::Teacher;
+  else if (predict == "student")
+    s.predict = ComacPredict::Student;
+  else if (predict == "impa")
+    s.predict = ComacPredict::Impa;
+  else if (predict == "xmpf")
+    s.predict = ComacPredict::Xmpf;
+  else
+    throw Error(str(where, ": predict '", predict, "', expected teacher, student, impa or xmpf"));
+  s.teachers = parse_job_mode(r.string("teachers", job_mode_name(s.teachers)), where + ": teachers");
   s.raw_only = r.boolean("raw_only", false);
   s.aug_only = r.boolean("aug_only", false);
   s.no_impa = r.boolean("no_impa", false);
@@ -97,8 +115,8 @@ json::Value ComacSettings::to_json() const {
   v["renorm_aug_feature"] = renorm_aug_feature;
   v["renorm_centroids"] = renorm_centroids;
   v["renorm_source_samples"] = renorm_source_samples;
-  v["predict"] = predict;
-  v["teachers"] = teachers;
+  v["predict"] = predict_name(predict);
+  v["teachers"] = job_mode_name(teachers);
   v["raw_only"] = raw_only;
   v["aug_only"] = aug_only;
   v["no_impa"] = no_impa;

@@ -4,10 +4,14 @@
 #include <string>
 #include <vector>
 
+#include "comac/methods/common/job_scheduler.h"
 #include "comac/util/json.h"
 #include "kernels/comac/contrastive.h"
 
 namespace comac::methods {
+
+// 1.11.10: which prediction of a frame is scored (made before its update).
+enum class ComacPredict { Teacher, Student, Impa, Xmpf };
 
 struct ComacSettings {
   // Views (implementation details): four resizes, five z-rotations.
@@ -32,11 +36,11 @@ struct ComacSettings {
   bool renorm_aug_feature = false;  // 1.11.5: z~ (a mean of unit vectors) as printed
   bool renorm_centroids = false;
   bool renorm_source_samples = false;
-  std::string predict = "teacher";  // 1.11.10: teacher | student | impa | xmpf
+  ComacPredict predict = ComacPredict::Teacher;  // "teacher" | "student" | "impa" | "xmpf"
   // Execution (not the method): the teacher forwards (3D side, 2D raw, each 2D view) as jobs
   // over the threads, one thread each (on), in turn over every thread (off), or chosen from
   // the first frames' timings (auto). The same bits either way.
-  std::string teachers = "auto";
+  JobMode teachers = JobMode::Auto;  // "auto" | "on" | "off"
   // Ablations (Fig. 3, Table 3)
   bool raw_only = false, aug_only = false, no_impa = false, no_xmpf = false, no_update = false, no_restore = false;
 

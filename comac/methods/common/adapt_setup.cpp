@@ -33,28 +33,32 @@ void prepare_frozen(models::SourceModel& m, bool eval_norm) {
   }
 }
 
-void ema_update_trainable(ag::Module& teacher, const ag::Module& student, float lambda) {
-  COMAC_CHECK(lambda >= 0.0f && lambda <= 1.0f, "ema_update_trainable: lambda ", lambda, " outside [0, 1]");
+EmaPairs::EmaPairs(const models::SourceModel& teacher, const models::SourceModel& student) {
+  pair(*teacher.net2d, *student.net2d, "net2d");
+  pair(*teacher.net3d, *student.net3d, "net3d");
+}
+
+void EmaPairs::pair(const ag::Module& teacher, const ag::Module& student, const char* net) {
   auto tp = teacher.named_parameters(), sp = student.named_parameters();
-  COMAC_CHECK(tp.size() == sp.size(), "ema_update_trainable: teacher has ", tp.size(), " parameters, student ",
-              sp.size());
-  const float a = lambda, b = 1.0f - lambda;
+  COMAC_CHECK(tp.size() == sp.size(), "EMA ", net, ": teacher has ", tp.size(), " parameters, student ", sp.size());
   for (size_t i = 0; i < tp.size(); ++i) {
-    COMAC_CHECK(tp[i].name == sp[i].name, "ema_update_trainable: parameter '", tp[i].name, "' vs '", sp[i].name, "'");
-    if (!sp[i].param->requires_grad()) continue;
-    Tensor& t = tp[i].param->value();
-    const Tensor& s = sp[i].param->value();
-    COMAC_CHECK(t.shape() == s.shape(), "ema_update_trainable: '", tp[i].name, "' is ", t.shape().str(),
-                " in the teacher and ", s.shape().str(), " in the student");
-    float* tv = t.data();
-    const float* sv = s.data();
-    for (int64_t j = 0, n = t.numel(); j < n; ++j) tv[j] = a * tv[j] + b * sv[j];
+    COMAC_CHECK(tp[i].name == sp[i].name, "EMA ", net, ": parameter '", tp[i].name, "' vs '", sp[i].name, "'");
+    COMAC_CHECK(tp[i].param->value().shape() == sp[i].param->value().shape(), "EMA ", net, ": '", tp[i].name,
+                "' is ", tp[i].param->value().shape().str(), " in the teacher and ",
+                sp[i].param->value().shape().str(), " in the student");
+    pairs_.emplace_back(tp[i].param, sp[i].param);
   }
 }
 
-void ema_update_trainable(models::SourceModel& teacher, const models::SourceModel& student, float lambda) {
-  ema_update_trainable(*teacher.net2d, *student.net2d, lambda);
-  ema_update_trainable(*teacher.net3d, *student.net3d, lambda);
+void EmaPairs::update(float lambda) const {
+  COMAC_CHECK(lambda >= 0.0f && lambda <= 1.0f, "EMA: lambda ", lambda, " outside [0, 1]");
+  const float a = lambda, b = 1.0f - lambda;
+  for (const auto& [t, s] : pairs_) {
+    if (!s->requires_grad()) continue;
+    float* tv = t->value().data();
+    const float* sv = s->value().data();
+    for (int64_t j = 0, n = t->value().numel(); j < n; ++j) tv[j] = a * tv[j] + b * sv[j];
+  }
 }
 
 }  // namespace comac::methods

@@ -3,6 +3,8 @@
 // statistics (batch 1 at test time, as CoMAC), dropout off, frozen copies (teachers, anchors).
 #pragma once
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "autograd/nn/module.h"
 #include "comac/models/source_model.h"
@@ -24,10 +26,18 @@ void prepare_adapted(models::SourceModel& m, ag::ParamGroup group);
 void prepare_frozen(models::SourceModel& m, bool eval_norm = false);
 
 // teacher <- lambda * teacher + (1 - lambda) * student over the parameters that take
-// gradients in the student, matched by name. The others (and the BN running statistics, which
-// batch-statistics mode never changes) stay bit-identical: blending two equal values in float
-// could move them by an ulp.
-void ema_update_trainable(ag::Module& teacher, const ag::Module& student, float lambda);
-void ema_update_trainable(models::SourceModel& teacher, const models::SourceModel& student, float lambda);
+// gradients in the student, paired by name once at construction (a name or shape that differs
+// is a comac::Error naming it), so the per-frame update walks a list and allocates nothing.
+// The others (and the buffers: BN running statistics, which batch-statistics mode never
+// changes) stay bit-identical: blending two equal values in float can move them by an ulp.
+class EmaPairs {
+ public:
+  EmaPairs(const models::SourceModel& teacher, const models::SourceModel& student);
+  void update(float lambda) const;
+
+ private:
+  void pair(const ag::Module& teacher, const ag::Module& student, const char* net);
+  std::vector<std::pair<ag::Parameter*, const ag::Parameter*>> pairs_;  // teacher, student
+};
 
 }  // namespace comac::methods

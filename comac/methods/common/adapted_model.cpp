@@ -42,7 +42,7 @@ void AdaptedModel::load(const ag::Checkpoint& ck, const std::string& prefix) {
 }
 
 TeacherStudent::TeacherStudent(const models::SourceModel& source, ag::ParamGroup group, double lr)
-    : student(source, group, lr), teacher(frozen_clone(source)) {}
+    : student(source, group, lr), teacher(frozen_clone(source)), ema_(teacher, student.model) {}
 
 int64_t TeacherStudent::ema_then_restore(float lambda, StageTimer& timer, float rate,
                                          const models::SourceModel* source, Rng* rng) {

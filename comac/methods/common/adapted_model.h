@@ -25,7 +25,7 @@ struct TeacherStudent {
   TeacherStudent(const models::SourceModel& source, ag::ParamGroup group, double lr);
   AdaptedModel student;
   models::SourceModel teacher;
-  void ema(float lambda) { ema_update_trainable(teacher, student.model, lambda); }
+  void ema(float lambda) { ema_.update(lambda); }
   // What follows the step: teacher <- EMA of the student (stage "EMA"), then, when rate > 0,
   // CoTTA's stochastic restore of the student towards `source` (stage "restore"). Returns
   // the number of elements restored.
@@ -33,6 +33,9 @@ struct TeacherStudent {
                            const models::SourceModel* source = nullptr, Rng* rng = nullptr);
   void save(ag::Checkpoint& ck) const;
   void load(const ag::Checkpoint& ck);
+
+ private:
+  EmaPairs ema_;  // teacher <- student, over the student's adapted parameters
 };
 
 // A copy of the source model with every parameter frozen (prepare_frozen).

@@ -14,6 +14,11 @@ ModalOptimizer::ModalOptimizer(models::SourceModel& student, ag::ParamGroup grou
   opt_[1] = std::make_unique<ag::Adam>(student.net3d->parameters(group), options_);
 }
 
+void ModalOptimizer::set_clip_grad_norm(double max_norm) {
+  COMAC_CHECK(max_norm >= 0 && std::isfinite(max_norm), "clip_grad_norm ", max_norm, " must be finite and >= 0");
+  clip_ = max_norm;
+}
+
 void ModalOptimizer::add_parameters(int m, const std::vector<ag::Parameter*>& extra) {
   COMAC_CHECK(opt_[m]->steps() == 0, "ModalOptimizer::add_parameters after ", opt_[m]->steps(), " steps");
   std::vector<ag::Parameter*> all = opt_[m]->params();
@@ -48,8 +53,11 @@ void ModalOptimizer::update(const ag::Var loss[2], FrameResult& r, int64_t& skip
   for (int m = 0; m < 2; ++m)
     if (loss[m].defined() && !opt_[m]->gradients_finite()) return skip();
   if (!std::isfinite(r.loss)) return skip();
-  for (int m = 0; m < 2; ++m)
-    if (loss[m].defined()) opt_[m]->step();
+  for (int m = 0; m < 2; ++m) {
+    if (!loss[m].defined()) continue;
+    if (clip_ > 0) opt_[m]->clip_grad_norm(clip_);
+    opt_[m]->step();
+  }
   r.updated = true;
 }
 

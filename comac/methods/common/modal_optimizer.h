@@ -25,6 +25,10 @@ class ModalOptimizer {
   // r.updated / r.skipped and counts a skipped update in `skipped`.
   void update(const ag::Var loss[2], FrameResult& r, int64_t& skipped, StageTimer& timer, const GradHook& hook = {});
 
+  // > 0: each modality's gradient is scaled to at most this L2 norm before its step (each
+  // network on its own; CoMAC's clip_grad_norm). 0: off.
+  void set_clip_grad_norm(double max_norm);
+
   // Extends modality m's parameter list (xMUDA-pl's own second heads); only before a step.
   void add_parameters(int m, const std::vector<ag::Parameter*>& extra);
   ag::Adam& adam(int m) { return *opt_[m]; }
@@ -33,6 +37,7 @@ class ModalOptimizer {
 
  private:
   ag::AdamOptions options_;
+  double clip_ = 0.0;
   std::unique_ptr<ag::Adam> opt_[2];
 };
 

@@ -5,8 +5,7 @@
 #include "comac/eval/segment_eval.h"
 #include "comac/methods/common/modal_forward.h"
 #include "comac/methods/common/state_io.h"
-#include "comac/methods/common/views.h"
-#include "kernels/elementwise.h"
+#include "comac/methods/common/view_teacher.h"
 
 namespace comac::methods {
 
@@ -46,7 +45,7 @@ json::Value CottaSettings::to_json() const {
 
 CottaMethod::CottaMethod(const models::SourceModel& source, const CottaSettings& settings, uint64_t seed)
     : s_(settings), ts_(source, parse_param_group(settings.params, "cotta"), settings.lr),
-      anchor_(frozen_clone(source)), rng_(seed) {}
+      anchor_(frozen_clone(source)), views_{settings.resize, settings.rotate}, rng_(seed) {}
 
 Tensor CottaMethod::target_logits(int m, const data::Frame& f) {
   ag::NoGradGuard ng;
@@ -64,28 +63,16 @@ Tensor CottaMethod::target_logits(int m, const data::Frame& f) {
     }
     confidence = s / static_cast<double>(n);
   }
-  const size_t views = m == k2D ? s_.resize.size() : s_.rotate.size();
-  if (confidence >= s_.p_th || views == 0) {
+  const ViewSet& views = views_;
+  if (confidence >= s_.p_th || views.count(m) == 0) {
     StageTimer::Scope sc(timer_, "teacher forward");
-    return m == k2D ? ts_.teacher.net2d->forward(f.image, f.pixels).logits.value()
-                    : ts_.teacher.net3d->forward(f.points).logits.value();
+    return view_forward(ts_.teacher, m, -1, f, views).logits.value();
   }
   StageTimer::Scope sc(timer_, "teacher views");
   augmented_[m]++;
-  Tensor sum;
-  for (size_t v = 0; v < views; ++v) {
-    Tensor z;
-    if (m == k2D) {
-      ImageView iv = resized_view(f.image, f.pixels, s_.resize[v]);
-      z = ts_.teacher.net2d->forward(iv.image, iv.pixels).logits.value();
-    } else {
-      z = ts_.teacher.net3d->forward(rotated_points(f.points, s_.rotate[v])).logits.value();
-    }
-    if (!sum.defined()) sum = Tensor::zeros(z.shape());
-    kernels::axpy(sum.data(), 1.0f, z.data(), z.numel());
-  }
-  kernels::scale_forward(sum.data(), sum.data(), 1.0f / static_cast<float>(views), sum.numel());
-  return sum;
+  ViewMean mean;
+  for (int v = 0; v < views.count(m); ++v) mean.add(view_forward(ts_.teacher, m, v, f, views).logits.value());
+  return mean.mean();
 }
 
 FrameResult CottaMethod::predict(const data::Frame& f) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "comac/methods/common/adapted_model.h"
+#include "comac/methods/common/view_teacher.h"
 #include "comac/methods/method.h"
 #include "tensor/random.h"
 
@@ -56,6 +57,7 @@ class CottaMethod : public Method {
   CottaSettings s_;
   TeacherStudent ts_;
   models::SourceModel anchor_;
+  ViewSet views_;
   Rng rng_;
   int64_t frames_ = 0, restored_ = 0, augmented_[2] = {0, 0};
 };

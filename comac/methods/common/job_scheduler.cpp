@@ -1,0 +1,60 @@
+#include "comac/methods/common/job_scheduler.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "tensor/error.h"
+#include "tensor/threads.h"
+
+namespace comac::methods {
+
+JobMode parse_job_mode(const std::string& s, const std::string& where) {
+  if (s == "off") return JobMode::Off;
+  if (s == "on") return JobMode::On;
+  if (s == "auto") return JobMode::Auto;
+  throw Error(str(where, ": '", s, "', expected auto, on or off"));
+}
+
+const char* job_mode_name(JobMode m) { return m == JobMode::Off ? "off" : m == JobMode::On ? "on" : "auto"; }
+
+void JobScheduler::run(int jobs, const Job& job, StageTimer& timer) {
+  const int threads = std::min({num_threads(), jobs, kMaxThreads});
+  bool pooled = threads >= 2 && mode_ == JobMode::On;
+  const bool trial = threads >= 2 && mode_ == JobMode::Auto && trial_frames_ < 4;
+  if (threads >= 2 && mode_ == JobMode::Auto) pooled = trial ? (trial_frames_ % 2 == 1) : pooled_;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!pooled) {
+    for (int j = 0; j < jobs; ++j) job(j, timer);
+  } else {
+    errors_.assign(static_cast<size_t>(jobs), nullptr);
+#pragma omp parallel num_threads(threads)
+    {
+      StageTimer& t = side_timer_[omp_get_thread_num()];
+#pragma omp for schedule(dynamic, 1)
+      for (int j = 0; j < jobs; ++j) {
+        try {
+          job(j, t);
+        } catch (...) {
+          errors_[j] = std::current_exception();  // an exception must not leave the parallel region
+        }
+      }
+    }
+    for (int i = 0; i < threads; ++i) {
+      timer.merge(side_timer_[i]);
+      side_timer_[i].clear();
+    }
+    for (const std::exception_ptr& e : errors_)
+      if (e) std::rethrow_exception(e);
+  }
+  if (trial) {
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (trial_frames_ >= 2) trial_ms_[trial_frames_ % 2] = ms;  // frames 0, 1 warm up
+    if (++trial_frames_ == 4) pooled_ = trial_ms_[1] < trial_ms_[0];
+  } else if (mode_ == JobMode::On) {
+    pooled_ = pooled;
+  }
+}
+
+}  // namespace comac::methods

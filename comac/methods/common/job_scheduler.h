@@ -1,0 +1,45 @@
+// Independent jobs of a frame (CoMAC's teacher forwards: the 3D side, the 2D raw input, each
+// 2D view) run either in turn, each over the whole thread team, or side by side as jobs over
+// the team, one thread each (their kernels serial inside: nested regions are inactive). Small
+// kernels spend much of their time forking and joining the team, so side by side is often
+// faster; two big ones contend for the shared caches. Auto decides from the first frames:
+// in turn, jobs, in turn, jobs (the first two warm up), then the faster of the last two.
+// The bits are the same either way: no kernel's result depends on its thread count.
+#pragma once
+#include <exception>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "comac/util/stage_timer.h"
+
+namespace comac::methods {
+
+enum class JobMode { Off, On, Auto };  // in turn, side by side, chosen from timings
+JobMode parse_job_mode(const std::string& s, const std::string& where);  // "off" | "on" | "auto"
+const char* job_mode_name(JobMode m);
+
+class JobScheduler {
+ public:
+  static constexpr int kMaxThreads = 8;
+  explicit JobScheduler(JobMode mode = JobMode::Auto) : mode_(mode) {}
+
+  // Runs job(j, timer) for every j in [0, jobs), in increasing j when in turn, dynamically
+  // over min(threads, jobs, kMaxThreads) threads when side by side (list the longest first).
+  // Each job's stages go to `timer` (side by side: merged after, as they overlap in wall-clock
+  // time). An exception in a job is rethrown here after all jobs ended.
+  using Job = std::function<void(int j, StageTimer& timer)>;
+  void run(int jobs, const Job& job, StageTimer& timer);
+
+  bool side_by_side() const { return pooled_; }  // what auto settled on (after its trial)
+
+ private:
+  JobMode mode_;
+  std::vector<std::exception_ptr> errors_;
+  StageTimer side_timer_[kMaxThreads];
+  int trial_frames_ = 0;
+  double trial_ms_[2] = {0, 0};  // the timed trial: in turn, side by side
+  bool pooled_ = false;
+};
+
+}  // namespace comac::methods
