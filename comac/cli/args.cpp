@@ -5,6 +5,7 @@
 #include <cstdlib>
 
 #include "tensor/error.h"
+#include "tensor/threads.h"
 
 namespace comac::cli {
 
@@ -58,7 +59,17 @@ bool Args::parse(const std::vector<std::string>& words) {
     std::fputs(help().c_str(), stdout);
     return false;
   }
+  if (threads_ && has("threads")) {
+    const int64_t n = get_int("threads");
+    COMAC_CHECK(n >= 1 && n <= 1024, "comac ", command_, ": --threads ", n, " must be in [1, 1024]");
+    set_num_threads(static_cast<int>(n));
+  }
   return true;
+}
+
+Args& Args::threads() {
+  threads_ = true;
+  return option("threads", "", "threads (default: COMAC_THREADS or 2)");
 }
 
 const Args::Opt& Args::find(const std::string& name) const {

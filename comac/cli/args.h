@@ -16,6 +16,10 @@ class Args {
   Args& option(const std::string& name, const std::string& default_value, const std::string& help);
   // Declares a switch ("--name").
   Args& flag(const std::string& name, const std::string& help);
+  // Declares "--threads N" for this process: parse() sets the thread count when it is given
+  // (a positive integer; default COMAC_THREADS or 2). Commands that fan runs out declare their
+  // own per-run option instead.
+  Args& threads();
   // Parses argv (the words after the subcommand). Returns false when --help was asked
   // (the help text has been printed).
   bool parse(int argc, char** argv);
@@ -37,6 +41,7 @@ class Args {
   Opt* find_mut(const std::string& name);
   std::string command_, summary_;
   std::vector<Opt> opts_;
+  bool threads_ = false;
 };
 
 }  // namespace comac::cli

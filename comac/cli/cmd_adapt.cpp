@@ -25,11 +25,10 @@ int cmd_adapt(int argc, char** argv) {
       .option("state-every", "25", "frames between two state writes")
       .option("collapse-guard", "0.95:20", "reset to the source model when one class takes FRACTION of the points for FRAMES frames (or off)")
       .option("headroom", "0.5", "tensor memory kept free beyond the largest frame, a fraction of it (tensor/storage.h)")
-      .option("threads", "", "threads (default: COMAC_THREADS or 2)")
+      .threads()
       .flag("reverse", "play the sequences in reverse order (the paper's 'rev' rows)")
       .flag("etest", "also re-score every sequence at its end (E-Test)");
   if (!args.parse(argc, argv)) return 0;
-  if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
   StoragePool::global().set_headroom(args.get_double("headroom"));
   COMAC_CHECK(!args.get("ckpt").empty(), "comac adapt: --ckpt FILE is required");
   models::SourceModel src = load_source_for_adapt(args.get("ckpt"));

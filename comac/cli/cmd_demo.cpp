@@ -35,10 +35,9 @@ int cmd_demo(int argc, char** argv) {
       .option("bench", "s2s", "benchmark: s2s or s2w")
       .option("frames", "0", "frames per sequence (0: the preset's)")
       .option("methods", "source,comac", "methods side by side")
-      .option("threads", "", "threads (default: COMAC_THREADS or 2)")
+      .threads()
       .flag("retrain", "pre-train again even if a matching checkpoint exists");
   if (!args.parse(argc, argv)) return 0;
-  if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
   models::Preset preset = models::load_preset(args.get("preset"));
   const std::string bench = args.get("bench");
   if (bench != preset.classes) {

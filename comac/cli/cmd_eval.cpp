@@ -53,10 +53,9 @@ int cmd_eval(int argc, char** argv) {
       .option("frames", "0", "frames per sequence (0: the checkpoint preset's, or the stream's)")
       .option("norm", "eval", "norm statistics: eval (running, the source model as trained) or batch (per frame)")
       .option("json", "", "write the scores as JSON to this file")
-      .option("threads", "", "threads (default: COMAC_THREADS or 2)")
+      .threads()
       .flag("reverse", "play the sequences in reverse order");
   if (!args.parse(argc, argv)) return 0;
-  if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
   COMAC_CHECK(!args.get("ckpt").empty(), "comac eval: --ckpt FILE is required");
   models::SourceModel m = models::SourceModel::load(args.get("ckpt"));
   const std::string norm = args.get("norm");

@@ -15,10 +15,9 @@ int cmd_pretrain(int argc, char** argv) {
   args.option("preset", "embedded", "preset: embedded, paper or a .json file")
       .option("out", "", "output folder (default: runs/<preset>)")
       .option("iterations", "0", "override the preset's iteration count (0: the preset's)")
-      .option("threads", "", "threads (default: COMAC_THREADS or 2)")
+      .threads()
       .flag("no-resume", "start over even if an interrupted run's state is in the output folder");
   if (!args.parse(argc, argv)) return 0;
-  if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
   models::Preset preset = models::load_preset(args.get("preset"));
   const std::string out = args.get("out").empty() ? "runs/" + preset.name : args.get("out");
   std::printf("comac pretrain: preset %s, %d threads, build %s, output %s\n", preset.name.c_str(), num_threads(),

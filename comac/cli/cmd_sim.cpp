@@ -49,7 +49,7 @@ int cmd_sim(int argc, char** argv) {
       .option("out", "", "output folder")
       .option("width", "0", "image width (0: as configured)")
       .option("height", "0", "image height (0: as configured)")
-      .option("threads", "0", "threads (0: COMAC_THREADS or 2)")
+      .threads()
       .flag("reverse", "play the sequences in reverse order")
       .flag("kitti", "also write the stream in the SemanticKITTI layout under OUT/semantickitti")
       .flag("no-pictures", "do not write the per-frame pictures and PLY")
@@ -57,7 +57,6 @@ int cmd_sim(int argc, char** argv) {
       .flag("print-config", "print the stream config and exit")
       .flag("list", "list conditions, styles, sensor presets, streams and exit");
   if (!args.parse(argc, argv)) return 0;
-  if (args.get_int("threads") > 0) set_num_threads(static_cast<int>(args.get_int("threads")));
   if (args.flag_set("list")) {
     list_presets();
     return 0;

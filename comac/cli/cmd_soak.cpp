@@ -30,9 +30,8 @@ int cmd_soak(int argc, char** argv) {
       .option("json", "", "write the figures to this file (default: runs/soak.json)")
       .option("set", "", "settings overrides, e.g. comac.lr=1e-4")
       .option("headroom", "0.5", "tensor memory kept free beyond the largest frame, a fraction of it (tensor/storage.h)")
-      .option("threads", "", "threads (default: COMAC_THREADS or 2)");
+      .threads();
   if (!args.parse(argc, argv)) return 0;
-  if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
   StoragePool::global().set_headroom(args.get_double("headroom"));
   const std::string ckpt = args.get("ckpt").empty() ? "runs/embedded/source.ckpt" : args.get("ckpt");
   models::SourceModel src = load_source_for_adapt(ckpt);

@@ -15,9 +15,8 @@ int cmd_train_toy(int argc, char** argv) {
       .option("size", "32", "image side in pixels")
       .option("lr", "0.003", "Adam learning rate")
       .option("seed", "1", "random seed")
-      .option("threads", "", "threads (default: COMAC_THREADS or 2)");
+      .threads();
   if (!args.parse(argc, argv)) return 0;
-  if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
   toy::ToyTrainConfig cfg;
   cfg.steps = args.get_int("steps");
   cfg.batch = args.get_int("batch");

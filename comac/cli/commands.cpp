@@ -20,6 +20,7 @@ int cmd_demo(int argc, char** argv);
 int cmd_table(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
 int cmd_soak(int argc, char** argv);
+int cmd_settings(int argc, char** argv);
 
 const std::vector<Command>& commands() {
   static const std::vector<Command> list = {
@@ -29,6 +30,7 @@ const std::vector<Command>& commands() {
       {"sweep", "search learning rates for a method and report the best", cmd_sweep},
       {"soak", "long adaptation run: checks flat memory, no steady-state allocation, flat ms/frame", cmd_soak},
       {"adapt", "adapt the source models over a benchmark stream (CoMAC or a baseline) and score it one-pass", cmd_adapt},
+      {"settings", "list each method's settings (key, default, allowed values, meaning) and a preset's overrides", cmd_settings},
       {"eval", "score source models without adaptation over a benchmark stream or a SemanticKITTI folder", cmd_eval},
       {"sim", "render a benchmark stream (sim-kitti, s2s, s2w): pictures, PLY, SemanticKITTI layout", cmd_sim},
       {"train-toy", "train a small 2D segmentation net on a synthetic task (engine smoke test)", cmd_train_toy},

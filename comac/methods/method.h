@@ -46,6 +46,9 @@ class Method {
 // `settings` is the method's section of the preset's "adapt" object (may be null: defaults).
 std::unique_ptr<Method> make_method(const std::string& name, const models::SourceModel& source,
                                     const json::Value& settings, uint64_t seed);
+// A method's settings as a Markdown table (key, default, allowed values, meaning), from its
+// field table; "" for a method without settings (source).
+std::string method_settings_help(const std::string& name);
 std::vector<std::string> method_names();
 
 }  // namespace comac::methods

@@ -16,6 +16,21 @@ std::vector<std::string> method_names() {
   return {"source", "pslabel", "tent", "lame", "xmuda_pl", "mmtta", "mmtta_rs", "cotta", "eata", "eta", "comac"};
 }
 
+std::string method_settings_help(const std::string& name) {
+  if (name == "source") return "";
+  if (name == "pslabel") return PslabelSettings::schema().help();
+  if (name == "tent") return TentSettings::schema().help();
+  if (name == "lame") return LameSettings::schema().help();
+  if (name == "xmuda_pl") return XmudaPlSettings::schema().help();
+  if (name == "mmtta") return MmttaSettings::schema().help();
+  if (name == "mmtta_rs") return MmttaSettings::schema().help({.restore = 0.01});
+  if (name == "cotta") return CottaSettings::schema().help();
+  if (name == "eata") return EataSettings::schema().help();
+  if (name == "eta") return EataSettings::schema().help({.fisher = false});
+  if (name == "comac") return ComacSettings::schema().help();
+  throw Error(str("unknown method '", name, "'"));
+}
+
 std::unique_ptr<Method> make_method(const std::string& name, const models::SourceModel& source,
                                     const json::Value& settings, uint64_t seed) {
   const std::string where = "adapt." + name;

@@ -236,14 +236,14 @@ TEST(XmudaPl, AddsTheCrossModalTermToPslabelsLossAndTrainsItsOwnSecondHeads) {
   const double l0 = step(none, f).loss, lp = step(pl, f).loss;
   EXPECT_NEAR(l0, lp, 1e-6 * std::fabs(lp));
   x.lambda_xm = 1.0;
-  for (const char* init : {"copy", "random"}) {
+  for (Head2Init init : {Head2Init::Copy, Head2Init::Random}) {
     x.head2_init = init;
     XmudaPlMethod with(shared_source(), x, 1);
     FrameResult r = step(with, f);
-    EXPECT_GT(r.loss, lp + 1e-4) << init;  // the KL between disagreeing modalities is positive
+    EXPECT_GT(r.loss, lp + 1e-4) << static_cast<int>(init);  // the KL between disagreeing modalities is positive
     EXPECT_TRUE(r.updated);
   }
-  x.xm_heads = "main";
+  x.xm_heads = XmHeads::Main;
   XmudaPlMethod latte(shared_source(), x, 1);
   EXPECT_FALSE(latte.own_heads());
   EXPECT_GT(step(latte, f).loss, lp);

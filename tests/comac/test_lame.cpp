@@ -234,8 +234,7 @@ TEST(LameSolve, MatchesTheDenseOfficialLoop) {
 TEST(LameMethod, ParametersStayBitIdenticalAndTheOutputDiffersFromTheSource) {
   models::SourceModel src = test::tiny_source(21);
   for (const char* affinity : {"linear", "knn"}) {
-    LameSettings s;
-    s.affinity = affinity;
+    LameSettings s = LameSettings::from_json(json::parse(std::string(R"({"affinity": ")") + affinity + "\"}"), "test");
     LameMethod lame(src, s);
     SourceMethod source(src, json::Value());
     std::vector<Tensor> before;

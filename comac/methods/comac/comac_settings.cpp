@@ -1,129 +1,80 @@
 #include "comac/methods/comac/comac_settings.h"
 
-#include "tensor/error.h"
+#include "comac/methods/common/views.h"
 
 namespace comac::methods {
 
-namespace {
-const char* predict_name(ComacPredict p) {
-  switch (p) {
-    case ComacPredict::Teacher: return "teacher";
-    case ComacPredict::Student: return "student";
-    case ComacPredict::Impa: return "impa";
-    case ComacPredict::Xmpf: return "xmpf";
-  }
-  return "teacher";
-}
-}  // namespace
-
-ComacSettings ComacSettings::from_json(const json::Value& v, const std::string& where) {
-  ComacSettings s;
-  if (v.is_null()) return s;
-  json::ConfigReader r(v, where);
-  s.resize = r.numbers("resize", s.resize);
-  s.rotate = r.numbers("rotate", s.rotate);
-  // "views_2d": N / "views_3d": N pick N evenly spaced views (Table 2).
-  if (r.has("views_2d")) {
-    const int64_t n = r.integer("views_2d");
-    s.resize.clear();
-    for (int64_t i = 0; i < n; ++i) s.resize.push_back(0.5 + 0.5 * static_cast<double>(i) / n);
-  }
-  if (r.has("views_3d")) {
-    const int64_t n = r.integer("views_3d");
-    s.rotate.clear();
-    for (int64_t i = 1; i <= n; ++i) s.rotate.push_back(360.0 * i / (n + 1));
-  }
-  s.n_q = r.integer("n_q", s.n_q);
-  s.n_enq = r.integer("n_enq", s.n_enq);
-  s.p_rs = r.number("p_rs", s.p_rs);
-  s.tau_cf = r.number("tau_cf", s.tau_cf);
-  s.gamma_per_class = r.boolean("gamma_per_class", s.gamma_per_class);
-  s.require_argmax = r.boolean("require_argmax", s.require_argmax);
-  s.lambda_cts = r.number("lambda_cts", s.lambda_cts);
-  const std::string form = r.string("contrastive_form", "printed");
-  COMAC_CHECK(form == "printed" || form == "log", where, ": contrastive_form '", form, "', expected printed or log");
-  s.contrastive.log_ratio = form == "log";
-  s.contrastive.temperature = static_cast<float>(r.number("temperature", 1.0));
-  const std::string den = r.string("contrastive_denominator", "negatives");
-  COMAC_CHECK(den == "negatives" || den == "all", where, ": contrastive_denominator '", den,
-              "', expected negatives or all");
-  s.contrastive.denominator_all = den == "all";
-  const std::string red = r.string("contrastive_reduction", "sum");
-  COMAC_CHECK(red == "sum" || red == "mean", where, ": contrastive_reduction '", red, "', expected sum or mean");
-  s.contrastive.mean_reduction = red == "mean";
-  s.lr = r.number("lr", s.lr);
-  s.params = r.string("params", s.params);
-  COMAC_CHECK(s.params == "all" || s.params == "bn", where, ": params '", s.params, "', expected all or bn");
-  s.lambda_s = r.number("lambda_s", s.lambda_s);
-  s.clip_grad_norm = r.number("clip_grad_norm", s.clip_grad_norm);
-  s.student_dropout = r.boolean("student_dropout", s.student_dropout);
-  s.use_logits = r.boolean("use_logits", s.use_logits);
-  s.renorm_aug_feature = r.boolean("renorm_aug_feature", s.renorm_aug_feature);
-  s.renorm_centroids = r.boolean("renorm_centroids", s.renorm_centroids);
-  s.renorm_source_samples = r.boolean("renorm_source_samples", s.renorm_source_samples);
-  const std::string predict = r.string("predict", predict_name(s.predict));
-  if (predict == "teacher")
-    s.predict = ComacPredict::Teacher;
-  else if (predict == "student")
-    s.predict = ComacPredict::Student;
-  else if (predict == "impa")
-    s.predict = ComacPredict::Impa;
-  else if (predict == "xmpf")
-    s.predict = ComacPredict::Xmpf;
-  else
-    throw Error(str(where, ": predict '", predict, "', expected teacher, student, impa or xmpf"));
-  s.teachers = parse_job_mode(r.string("teachers", job_mode_name(s.teachers)), where + ": teachers");
-  s.raw_only = r.boolean("raw_only", false);
-  s.aug_only = r.boolean("aug_only", false);
-  s.no_impa = r.boolean("no_impa", false);
-  s.no_xmpf = r.boolean("no_xmpf", false);
-  s.no_update = r.boolean("no_update", false);
-  s.no_restore = r.boolean("no_restore", false);
-  r.finish();
-  COMAC_CHECK(!(s.raw_only && s.aug_only), where, ": raw_only and aug_only exclude each other");
-  COMAC_CHECK(s.n_q >= 1 && s.n_enq >= 0 && s.n_enq <= s.n_q, where, ": need 0 <= n_enq <= n_q and n_q >= 1");
-  COMAC_CHECK(s.p_rs >= 0 && s.p_rs <= 1, where, ": p_rs ", s.p_rs, " outside [0, 1]");
-  COMAC_CHECK(s.lambda_s >= 0 && s.lambda_s <= 1, where, ": lambda_s ", s.lambda_s, " outside [0, 1]");
-  COMAC_CHECK(s.lr >= 0, where, ": lr ", s.lr, " is negative");
+const settings::Schema<ComacSettings>& ComacSettings::schema() {
+  using namespace settings;
+  static const Schema<ComacSettings> s = [] {
+    Schema<ComacSettings> t("comac");
+    t.numbers("resize", COMAC_FIELD(resize), positive(), "2D views: image scale factors (eq. 3)")
+        .numbers("rotate", COMAC_FIELD(rotate), any_finite(), "3D views: rotations about z, degrees")
+        .shorthand("views_2d", ">= 0", "N evenly spaced resizes in [0.5, 1) instead of resize (Table 2)",
+                   [](ComacSettings& c, json::ConfigReader& r) {
+                     if (!r.has("views_2d")) return;
+                     const int64_t n = r.integer("views_2d");
+                     COMAC_CHECK(n >= 0, r.where(), ": views_2d ", n, " is negative");
+                     c.resize = even_resize_factors(static_cast<int>(n));
+                   })
+        .shorthand("views_3d", ">= 0", "N evenly spaced rotations in (0, 360) instead of rotate (Table 2)",
+                   [](ComacSettings& c, json::ConfigReader& r) {
+                     if (!r.has("views_3d")) return;
+                     const int64_t n = r.integer("views_3d");
+                     COMAC_CHECK(n >= 0, r.where(), ": views_3d ", n, " is negative");
+                     c.rotate = even_rotation_angles(static_cast<int>(n));
+                   })
+        .integer("n_q", COMAC_FIELD(n_q), at_least(1), "queue length per class N_q (eq. 2, 12)")
+        .integer("n_enq", COMAC_FIELD(n_enq), at_least(0), "confident features enqueued per class N_enq (eq. 11)")
+        .number<double>("p_rs", COMAC_FIELD(p_rs), between(0, 1), "restore probability p_rs (eq. 13)")
+        .number<double>("tau_cf", COMAC_FIELD(tau_cf), between(0, 1), "confidence threshold tau_cf (eq. 11)")
+        .boolean("gamma_per_class", COMAC_FIELD(gamma_per_class), "one restore draw per class (METHODS 1.11.8)")
+        .boolean("require_argmax", COMAC_FIELD(require_argmax), "class k takes only points predicted as k (1.11.7)")
+        .number<double>("lambda_cts", COMAC_FIELD(lambda_cts), at_least(0), "weight of the contrastive loss (eq. 16)")
+        .choice<bool>("contrastive_form", COMAC_FIELD(contrastive.log_ratio), {{"printed", false}, {"log", true}},
+                      "eq. 15 as printed (a ratio) or its log (1.11.2)")
+        .number<float>("temperature", COMAC_FIELD(contrastive.temperature), positive(), "contrastive temperature")
+        .choice<bool>("contrastive_denominator", COMAC_FIELD(contrastive.denominator_all),
+                      {{"negatives", false}, {"all", true}}, "eq. 15's denominator: negatives only or all")
+        .choice<bool>("contrastive_reduction", COMAC_FIELD(contrastive.mean_reduction), {{"sum", false}, {"mean", true}},
+                      "over the anchors")
+        .number<double>("lr", COMAC_FIELD(lr), at_least(0), "Adam learning rate")
+        .choice<std::string>("params", COMAC_FIELD(params), {{"all", "all"}, {"bn", "bn"}},
+                             "adapted parameters: all, or the norm layers' affine ones")
+        .number<double>("lambda_s", COMAC_FIELD(lambda_s), between(0, 1), "teacher EMA momentum (eq. 17)")
+        .number<double>("clip_grad_norm", COMAC_FIELD(clip_grad_norm), at_least(0),
+                        "each network's gradient L2 norm cap before its step; 0: off")
+        .boolean("student_dropout", COMAC_FIELD(student_dropout), "the 2D student's dropout on while adapting")
+        .boolean("use_logits", COMAC_FIELD(use_logits), "p and p~ are logits, not probabilities (1.11.4)")
+        .boolean("renorm_aug_feature", COMAC_FIELD(renorm_aug_feature), "renormalise z~, the mean of the views (1.11.5)")
+        .boolean("renorm_centroids", COMAC_FIELD(renorm_centroids), "renormalise the queue means")
+        .boolean("renorm_source_samples", COMAC_FIELD(renorm_source_samples), "renormalise the pseudo-source draws")
+        .choice<ComacPredict>("predict", COMAC_FIELD(predict),
+                              {{"teacher", ComacPredict::Teacher}, {"student", ComacPredict::Student},
+                               {"impa", ComacPredict::Impa}, {"xmpf", ComacPredict::Xmpf}},
+                              "the prediction scored (1.11.10)")
+        .choice<JobMode>("teachers", COMAC_FIELD(teachers),
+                         {{"auto", JobMode::Auto}, {"on", JobMode::On}, {"off", JobMode::Off}},
+                         "teacher forwards side by side on the threads, in turn, or chosen by timing (same bits)")
+        .boolean("raw_only", COMAC_FIELD(raw_only), "ablation: iMPA takes the raw prediction only")
+        .boolean("aug_only", COMAC_FIELD(aug_only), "ablation: iMPA takes the views' mean only")
+        .boolean("no_impa", COMAC_FIELD(no_impa), "ablation: a plain average instead of iMPA")
+        .boolean("no_xmpf", COMAC_FIELD(no_xmpf), "ablation: a plain average instead of xMPF")
+        .boolean("no_update", COMAC_FIELD(no_update), "ablation: the queues never change")
+        .boolean("no_restore", COMAC_FIELD(no_restore), "ablation: never restore pseudo-source features")
+        .check([](const ComacSettings& c, const std::string& where) {
+          COMAC_CHECK(!(c.raw_only && c.aug_only), where, ": raw_only and aug_only exclude each other");
+          COMAC_CHECK(c.n_enq <= c.n_q, where, ": n_enq ", c.n_enq, " exceeds n_q ", c.n_q);
+        });
+    return t;
+  }();
   return s;
 }
 
-json::Value ComacSettings::to_json() const {
-  json::Value v = json::Value::object();
-  json::Value a = json::Value::array(), b = json::Value::array();
-  for (double x : resize) a.push_back(x);
-  for (double x : rotate) b.push_back(x);
-  v["resize"] = a;
-  v["rotate"] = b;
-  v["n_q"] = n_q;
-  v["n_enq"] = n_enq;
-  v["p_rs"] = p_rs;
-  v["tau_cf"] = tau_cf;
-  v["gamma_per_class"] = gamma_per_class;
-  v["require_argmax"] = require_argmax;
-  v["lambda_cts"] = lambda_cts;
-  v["contrastive_form"] = contrastive.log_ratio ? "log" : "printed";
-  v["temperature"] = static_cast<double>(contrastive.temperature);
-  v["contrastive_denominator"] = contrastive.denominator_all ? "all" : "negatives";
-  v["contrastive_reduction"] = contrastive.mean_reduction ? "mean" : "sum";
-  v["lr"] = lr;
-  v["params"] = params;
-  v["lambda_s"] = lambda_s;
-  v["clip_grad_norm"] = clip_grad_norm;
-  v["student_dropout"] = student_dropout;
-  v["use_logits"] = use_logits;
-  v["renorm_aug_feature"] = renorm_aug_feature;
-  v["renorm_centroids"] = renorm_centroids;
-  v["renorm_source_samples"] = renorm_source_samples;
-  v["predict"] = predict_name(predict);
-  v["teachers"] = job_mode_name(teachers);
-  v["raw_only"] = raw_only;
-  v["aug_only"] = aug_only;
-  v["no_impa"] = no_impa;
-  v["no_xmpf"] = no_xmpf;
-  v["no_update"] = no_update;
-  v["no_restore"] = no_restore;
-  return v;
+ComacSettings ComacSettings::from_json(const json::Value& v, const std::string& where) {
+  return schema().from_json(v, where);
 }
+
+json::Value ComacSettings::to_json() const { return schema().to_json(*this); }
 
 }  // namespace comac::methods

@@ -6,6 +6,7 @@
 
 #include "comac/methods/common/job_scheduler.h"
 #include "comac/util/json.h"
+#include "comac/util/settings_schema.h"
 #include "kernels/comac/contrastive.h"
 
 namespace comac::methods {
@@ -44,6 +45,7 @@ struct ComacSettings {
   // Ablations (Fig. 3, Table 3)
   bool raw_only = false, aug_only = false, no_impa = false, no_xmpf = false, no_update = false, no_restore = false;
 
+  static const settings::Schema<ComacSettings>& schema();  // keys, ranges, help
   static ComacSettings from_json(const json::Value& v, const std::string& where);
   json::Value to_json() const;
 };

@@ -9,39 +9,26 @@
 
 namespace comac::methods {
 
-CottaSettings CottaSettings::from_json(const json::Value& v, const std::string& where) {
-  CottaSettings s;
-  if (v.is_null()) return s;
-  json::ConfigReader r(v, where);
-  s.lr = r.number("lr", s.lr);
-  s.params = r.string("params", s.params);
-  s.ema = r.number("ema", s.ema);
-  s.restore = r.number("restore", s.restore);
-  s.p_th = r.number("p_th", s.p_th);
-  s.resize = r.numbers("resize", s.resize);
-  s.rotate = r.numbers("rotate", s.rotate);
-  r.finish();
-  parse_param_group(s.params, where);
-  COMAC_CHECK(s.ema >= 0 && s.ema <= 1, where, ": ema ", s.ema, " outside [0, 1]");
-  COMAC_CHECK(s.restore >= 0 && s.restore <= 1, where, ": restore ", s.restore, " outside [0, 1]");
-  for (double x : s.resize) COMAC_CHECK(x > 0, where, ": resize factor ", x, " must be positive");
+const settings::Schema<CottaSettings>& CottaSettings::schema() {
+  using namespace settings;
+  static const Schema<CottaSettings> s =
+      Schema<CottaSettings>("cotta")
+          .number<double>("lr", COMAC_FIELD(lr), at_least(0), "Adam learning rate")
+          .choice<std::string>("params", COMAC_FIELD(params), {{"all", "all"}, {"bn", "bn"}},
+                               "adapted parameters: all, or the norm layers' affine ones")
+          .number<double>("ema", COMAC_FIELD(ema), between(0, 1), "teacher EMA momentum")
+          .number<double>("restore", COMAC_FIELD(restore), between(0, 1), "stochastic restore probability")
+          .number<double>("p_th", COMAC_FIELD(p_th), any_finite(), "anchor confidence below which the views are averaged")
+          .numbers("resize", COMAC_FIELD(resize), positive(), "2D views: image scale factors")
+          .numbers("rotate", COMAC_FIELD(rotate), any_finite(), "3D views: rotations about z, degrees");
   return s;
 }
 
-json::Value CottaSettings::to_json() const {
-  json::Value v = json::Value::object();
-  v["lr"] = lr;
-  v["params"] = params;
-  v["ema"] = ema;
-  v["restore"] = restore;
-  v["p_th"] = p_th;
-  json::Value a = json::Value::array(), b = json::Value::array();
-  for (double x : resize) a.push_back(x);
-  for (double x : rotate) b.push_back(x);
-  v["resize"] = a;
-  v["rotate"] = b;
-  return v;
+CottaSettings CottaSettings::from_json(const json::Value& v, const std::string& where) {
+  return schema().from_json(v, where);
 }
+
+json::Value CottaSettings::to_json() const { return schema().to_json(*this); }
 
 CottaMethod::CottaMethod(const models::SourceModel& source, const CottaSettings& settings, uint64_t seed)
     : s_(settings), ts_(source, parse_param_group(settings.params, "cotta"), settings.lr),

@@ -17,6 +17,7 @@
 #pragma once
 #include <vector>
 
+#include "comac/util/settings_schema.h"
 #include "comac/methods/common/adapted_model.h"
 #include "comac/methods/common/view_teacher.h"
 #include "comac/methods/method.h"
@@ -32,6 +33,7 @@ struct CottaSettings {
   double p_th = 0.92;
   std::vector<double> resize = {0.5, 0.625, 0.75, 0.875};
   std::vector<double> rotate = {60, 120, 180, 240, 300};
+  static const settings::Schema<CottaSettings>& schema();  // keys, ranges, help
   static CottaSettings from_json(const json::Value& v, const std::string& where);
   json::Value to_json() const;
 };

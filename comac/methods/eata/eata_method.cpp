@@ -12,33 +12,24 @@
 
 namespace comac::methods {
 
-EataSettings EataSettings::from_json(const json::Value& v, const std::string& where, const EataSettings& d) {
-  EataSettings s = d;
-  if (v.is_null()) return s;
-  json::ConfigReader r(v, where);
-  s.lr = r.number("lr", s.lr);
-  read_bn_only_params(r);
-  s.e0_factor = r.number("e0_factor", s.e0_factor);
-  s.epsilon = r.number("epsilon", s.epsilon);
-  s.beta = r.number("beta", s.beta);
-  s.fisher = r.boolean("fisher", s.fisher);
-  r.finish();
-  COMAC_CHECK(s.e0_factor > 0, where, ": e0_factor ", s.e0_factor, " must be positive");
-  COMAC_CHECK(s.epsilon > 0, where, ": epsilon ", s.epsilon, " must be positive");
-  COMAC_CHECK(s.beta >= 0, where, ": beta ", s.beta, " is negative");
+const settings::Schema<EataSettings>& EataSettings::schema() {
+  using namespace settings;
+  static const Schema<EataSettings> s =
+      Schema<EataSettings>("eata")
+          .number<double>("lr", COMAC_FIELD(lr), at_least(0), "Adam learning rate")
+          .constant("params", "bn", "the norm layers' affine parameters adapt")
+          .number<double>("e0_factor", COMAC_FIELD(e0_factor), positive(), "entropy margin E0 = e0_factor * ln(C)")
+          .number<double>("epsilon", COMAC_FIELD(epsilon), positive(), "redundancy threshold on the cosine similarity")
+          .number<double>("beta", COMAC_FIELD(beta), at_least(0), "weight of the Fisher regulariser")
+          .boolean("fisher", COMAC_FIELD(fisher), "the Fisher regulariser (off: ETA)");
   return s;
 }
 
-json::Value EataSettings::to_json() const {
-  json::Value v = json::Value::object();
-  v["lr"] = lr;
-  v["params"] = "bn";
-  v["e0_factor"] = e0_factor;
-  v["epsilon"] = epsilon;
-  v["beta"] = beta;
-  v["fisher"] = fisher;
-  return v;
+EataSettings EataSettings::from_json(const json::Value& v, const std::string& where, const EataSettings& d) {
+  return schema().from_json(v, where, d);
 }
+
+json::Value EataSettings::to_json() const { return schema().to_json(*this); }
 
 EataMethod::EataMethod(const models::SourceModel& source, const EataSettings& settings, std::string name)
     : s_(settings), name_(std::move(name)), m_(source, ag::ParamGroup::NormAffine, settings.lr) {

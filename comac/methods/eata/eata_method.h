@@ -26,6 +26,7 @@
 #pragma once
 #include <vector>
 
+#include "comac/util/settings_schema.h"
 #include "comac/methods/common/adapted_model.h"
 #include "comac/methods/eata/eata_filters.h"
 #include "comac/methods/method.h"
@@ -38,6 +39,7 @@ struct EataSettings {
   double epsilon = 0.4;
   double beta = 2000.0;
   bool fisher = true;
+  static const settings::Schema<EataSettings>& schema();  // keys, ranges, help
   static EataSettings from_json(const json::Value& v, const std::string& where, const EataSettings& defaults);
   json::Value to_json() const;
 };

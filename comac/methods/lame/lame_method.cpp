@@ -8,50 +8,38 @@
 
 namespace comac::methods {
 
-LameSettings LameSettings::from_json(const json::Value& v, const std::string& where) {
-  LameSettings s;
-  if (v.is_null()) return s;
-  json::ConfigReader r(v, where);
-  s.affinity = r.string("affinity", s.affinity);
-  s.k = r.integer("k", s.k);
-  s.knn_cell = r.number("knn_cell", s.knn_cell);
-  s.symmetric = r.boolean("symmetric", s.symmetric);
-  s.lambda = r.number("lambda", s.lambda);
-  s.max_steps = r.integer("max_steps", s.max_steps);
-  s.norm = r.string("norm", s.norm);
-  s.lr = r.number("lr", s.lr);
-  r.finish();
-  COMAC_CHECK(s.affinity == "linear" || s.affinity == "knn", where, ": affinity '", s.affinity,
-              "', expected linear or knn");
-  COMAC_CHECK(s.k >= 1 && s.k <= 64, where, ": k ", s.k, " outside [1, 64]");
-  COMAC_CHECK(s.knn_cell > 0, where, ": knn_cell ", s.knn_cell, " must be positive");
-  COMAC_CHECK(s.max_steps >= 1, where, ": max_steps ", s.max_steps, " must be >= 1");
-  COMAC_CHECK(s.norm == "eval" || s.norm == "batch", where, ": norm '", s.norm, "', expected eval or batch");
+const settings::Schema<LameSettings>& LameSettings::schema() {
+  using namespace settings;
+  static const Schema<LameSettings> s =
+      Schema<LameSettings>("lame")
+          .choice<LameAffinity>("affinity", COMAC_FIELD(affinity), {{"linear", LameAffinity::Linear}, {"knn", LameAffinity::Knn}},
+                                "affinity between points: of their features, or a k-NN graph of the cloud")
+          .integer("k", COMAC_FIELD(k), between(1, 64), "neighbours per point (knn)")
+          .number<double>("knn_cell", COMAC_FIELD(knn_cell), positive(), "grid cell of the neighbour search, metres")
+          .boolean("symmetric", COMAC_FIELD(symmetric), "symmetrise the k-NN graph")
+          .number<double>("lambda", COMAC_FIELD(lambda), any_finite(), "weight of the Laplacian term")
+          .integer("max_steps", COMAC_FIELD(max_steps), at_least(1), "concave-convex iterations at most")
+          .choice<bool>("norm", COMAC_FIELD(eval_norm), {{"eval", true}, {"batch", false}},
+                        "norm statistics of the frozen model: running (eval) or the frame's")
+          .number<double>("lr", COMAC_FIELD(lr), any_finite(), "unused (LAME does not train); kept for sweeps");
   return s;
 }
 
-json::Value LameSettings::to_json() const {
-  json::Value v = json::Value::object();
-  v["affinity"] = affinity;
-  v["k"] = k;
-  v["knn_cell"] = knn_cell;
-  v["symmetric"] = symmetric;
-  v["lambda"] = lambda;
-  v["max_steps"] = max_steps;
-  v["norm"] = norm;
-  v["lr"] = lr;
-  return v;
+LameSettings LameSettings::from_json(const json::Value& v, const std::string& where) {
+  return schema().from_json(v, where);
 }
 
+json::Value LameSettings::to_json() const { return schema().to_json(*this); }
+
 LameMethod::LameMethod(const models::SourceModel& source, const LameSettings& settings)
-    : s_(settings), model_(frozen_clone(source, settings.norm == "eval")) {}
+    : s_(settings), model_(frozen_clone(source, settings.eval_norm)) {}
 
 FrameResult LameMethod::predict(const data::Frame& f) {
   const int64_t K = model_.preset.net2d.classes;
   if (f.num_points() == 0) return empty_result(K);
   ag::NoGradGuard ng;
   ModalOutputs o = forward_modalities(model_, f, timer_, "forward");
-  if (s_.affinity == "knn") {
+  if (s_.affinity == LameAffinity::Knn) {
     StageTimer::Scope sc(timer_, "affinity");
     search_.build(graph_, f.points, s_.k, s_.knn_cell);
     knn_.reset(graph_, s_.symmetric);
@@ -62,7 +50,7 @@ FrameResult LameMethod::predict(const data::Frame& f) {
     if (!o.present[m]) continue;
     Tensor probs = eval::softmax_rows(o.logits(m).value());
     Affinity* w = &knn_;
-    if (s_.affinity == "linear") {
+    if (s_.affinity == LameAffinity::Linear) {
       StageTimer::Scope sc(timer_, "affinity");
       const Tensor& z = o.out[m].features.value();
       Tensor fn = Tensor::empty(z.shape()), norms = Tensor::empty({z.size(0)});

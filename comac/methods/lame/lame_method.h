@@ -13,21 +13,25 @@
 //               model in eval mode) | "batch"
 //   lr          0       accepted for the sweep's uniform interface; LAME learns nothing
 #pragma once
+#include "comac/util/settings_schema.h"
 #include "comac/methods/lame/affinity.h"
 #include "comac/methods/lame/laplacian.h"
 #include "comac/methods/method.h"
 
 namespace comac::methods {
 
+enum class LameAffinity { Linear, Knn };
+
 struct LameSettings {
-  std::string affinity = "linear";
+  LameAffinity affinity = LameAffinity::Linear;
   int64_t k = 5;
   double knn_cell = 0.5;
   bool symmetric = false;
   double lambda = 1.0;
   int64_t max_steps = 100;
-  std::string norm = "eval";
+  bool eval_norm = true;  // "norm": "eval" | "batch"
   double lr = 0.0;
+  static const settings::Schema<LameSettings>& schema();  // keys, ranges, help
   static LameSettings from_json(const json::Value& v, const std::string& where);
   json::Value to_json() const;
 };

@@ -7,36 +7,26 @@
 
 namespace comac::methods {
 
-MmttaSettings MmttaSettings::from_json(const json::Value& v, const std::string& where, const MmttaSettings& d) {
-  MmttaSettings s = d;
-  if (v.is_null()) return s;
-  json::ConfigReader r(v, where);
-  s.lr = r.number("lr", s.lr);
-  read_bn_only_params(r);
-  s.ema = r.number("ema", s.ema);
-  s.ignore = r.number("ignore", s.ignore);
-  s.kl_eps = r.number("kl_eps", s.kl_eps);
-  s.fusion = r.string("fusion", s.fusion);
-  s.restore = r.number("restore", s.restore);
-  r.finish();
-  COMAC_CHECK(s.ema >= 0 && s.ema <= 1, where, ": ema ", s.ema, " outside [0, 1]");
-  COMAC_CHECK(s.kl_eps > 0, where, ": kl_eps ", s.kl_eps, " must be positive");
-  COMAC_CHECK(s.fusion == "soft" || s.fusion == "hard", where, ": fusion '", s.fusion, "', expected soft or hard");
-  COMAC_CHECK(s.restore >= 0 && s.restore <= 1, where, ": restore ", s.restore, " outside [0, 1]");
+const settings::Schema<MmttaSettings>& MmttaSettings::schema() {
+  using namespace settings;
+  static const Schema<MmttaSettings> s =
+      Schema<MmttaSettings>("mmtta")
+          .number<double>("lr", COMAC_FIELD(lr), at_least(0), "Adam learning rate")
+          .constant("params", "bn", "the norm layers' affine parameters adapt")
+          .number<double>("ema", COMAC_FIELD(ema), between(0, 1), "slow models' EMA momentum")
+          .number<double>("ignore", COMAC_FIELD(ignore), between(0, 1), "pseudo-labels below this confidence are ignored")
+          .number<double>("kl_eps", COMAC_FIELD(kl_eps), positive(), "epsilon inside the KL of the modality weights")
+          .choice<bool>("fusion", COMAC_FIELD(hard_fusion), {{"soft", false}, {"hard", true}},
+                        "modality fusion: weighted average or the more reliable modality")
+          .number<double>("restore", COMAC_FIELD(restore), between(0, 1), "stochastic restore probability (MMTTA-rs)");
   return s;
 }
 
-json::Value MmttaSettings::to_json() const {
-  json::Value v = json::Value::object();
-  v["lr"] = lr;
-  v["params"] = "bn";
-  v["ema"] = ema;
-  v["ignore"] = ignore;
-  v["kl_eps"] = kl_eps;
-  v["fusion"] = fusion;
-  v["restore"] = restore;
-  return v;
+MmttaSettings MmttaSettings::from_json(const json::Value& v, const std::string& where, const MmttaSettings& d) {
+  return schema().from_json(v, where, d);
 }
+
+json::Value MmttaSettings::to_json() const { return schema().to_json(*this); }
 
 MmttaMethod::MmttaMethod(const models::SourceModel& source, const MmttaSettings& settings, uint64_t seed,
                          std::string name)
@@ -71,7 +61,7 @@ FrameResult MmttaMethod::step(const data::Frame& f) {
       }
     r.pseudo_label = IntTensor::empty({f.num_points()});
     mmtta_pseudo_labels(r.pseudo_label.data(), zf, zs, f.num_points(), K,
-                        {.ignore = s_.ignore, .kl_eps = s_.kl_eps, .hard = s_.fusion == "hard"});
+                        {.ignore = s_.ignore, .kl_eps = s_.kl_eps, .hard = s_.hard_fusion});
     for (int m = 0; m < 2; ++m)
       if (fast.present[m]) loss[m] = ag::cross_entropy(fast.logits(m), r.pseudo_label);
   }

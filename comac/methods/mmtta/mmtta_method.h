@@ -14,6 +14,7 @@
 //   fusion    "soft" | "hard"
 //   restore   0 (mmtta) / 0.01 (mmtta_rs)
 #pragma once
+#include "comac/util/settings_schema.h"
 #include "comac/methods/common/adapted_model.h"
 #include "comac/methods/mmtta/mmtta_labels.h"
 #include "comac/methods/method.h"
@@ -26,9 +27,10 @@ struct MmttaSettings {
   double ema = 0.99;
   double ignore = 0.3;
   double kl_eps = 1e-8;
-  std::string fusion = "soft";
+  bool hard_fusion = false;  // "fusion": "soft" | "hard"
   double restore = 0.0;
   // `defaults` holds the values of keys the JSON leaves out (mmtta_rs: restore 0.01).
+  static const settings::Schema<MmttaSettings>& schema();  // keys, ranges, help
   static MmttaSettings from_json(const json::Value& v, const std::string& where, const MmttaSettings& defaults);
   json::Value to_json() const;
 };

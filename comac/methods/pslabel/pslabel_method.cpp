@@ -7,41 +7,30 @@
 
 namespace comac::methods {
 
-void PslabelSettings::read(json::ConfigReader& r) {
-  lr = r.number("lr", lr);
-  params = r.string("params", params);
-  labeller = r.string("labeller", labeller);
-  ema = r.number("ema", ema);
-  median_cap = r.number("median_cap", median_cap);
-  parse_param_group(params, r.where());
-  COMAC_CHECK(labeller == "ema" || labeller == "self", r.where(), ": labeller '", labeller,
-              "', expected ema or self");
-  COMAC_CHECK(ema >= 0 && ema <= 1, r.where(), ": ema ", ema, " outside [0, 1]");
-  COMAC_CHECK(median_cap > 0, r.where(), ": median_cap ", median_cap, " must be positive");
-}
-
-void PslabelSettings::write(json::Value& v) const {
-  v["lr"] = lr;
-  v["params"] = params;
-  v["labeller"] = labeller;
-  v["ema"] = ema;
-  v["median_cap"] = median_cap;
+const settings::Schema<PslabelSettings>& PslabelSettings::schema() {
+  using namespace settings;
+  static const Schema<PslabelSettings> s =
+      Schema<PslabelSettings>("pslabel")
+          .number<double>("lr", COMAC_FIELD(lr), at_least(0), "Adam learning rate")
+          .choice<std::string>("params", COMAC_FIELD(params), {{"all", "all"}, {"bn", "bn"}},
+                               "adapted parameters: all, or the norm layers' affine ones")
+          .choice<Labeller>("labeller", COMAC_FIELD(labeller), {{"ema", Labeller::Ema}, {"self", Labeller::Self}},
+                            "who labels and is scored: the EMA teacher, or the student's pre-step forward")
+          .number<double>("ema", COMAC_FIELD(ema), between(0, 1), "teacher EMA momentum")
+          .number<double>("median_cap", COMAC_FIELD(median_cap), positive(),
+                          "per-class threshold = min(class median confidence, cap)");
+  return s;
 }
 
 PslabelSettings PslabelSettings::from_json(const json::Value& v, const std::string& where) {
-  PslabelSettings s;
-  if (v.is_null()) return s;
-  json::ConfigReader r(v, where);
-  s.read(r);
-  r.finish();
-  return s;
+  return schema().from_json(v, where);
 }
 
 PslabelMethod::PslabelMethod(const models::SourceModel& source, const PslabelSettings& settings)
     : s_(settings), ts_(source, parse_param_group(settings.params, "pslabel"), settings.lr) {}
 
 FrameResult PslabelMethod::predict(const data::Frame& f) {
-  return predict_frame(s_.labeller == "ema" ? ts_.teacher : ts_.student.model, f);
+  return predict_frame(s_.labeller == Labeller::Ema ? ts_.teacher : ts_.student.model, f);
 }
 
 FrameResult PslabelMethod::step(const data::Frame& f) {
@@ -49,7 +38,7 @@ FrameResult PslabelMethod::step(const data::Frame& f) {
   if (f.num_points() == 0) return empty_result(K);
   frames_++;
   FrameResult r;
-  const bool ema = s_.labeller == "ema";
+  const bool ema = s_.labeller == Labeller::Ema;
   if (ema) {
     StageTimer::Scope sc(timer_, "teacher forward");
     ag::NoGradGuard ng;
@@ -70,12 +59,7 @@ FrameResult PslabelMethod::step(const data::Frame& f) {
   return r;
 }
 
-json::Value PslabelMethod::settings() const {
-  json::Value v = json::Value::object();
-  s_.write(v);
-  write_settings(v);
-  return v;
-}
+json::Value PslabelMethod::settings() const { return PslabelSettings::schema().to_json(s_); }
 
 void PslabelMethod::save_state(ag::Checkpoint& ck) const {
   ts_.save(ck);

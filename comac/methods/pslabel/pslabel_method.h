@@ -16,18 +16,19 @@
 #include "comac/methods/common/adapted_model.h"
 #include "comac/methods/common/modal_forward.h"
 #include "comac/methods/method.h"
+#include "comac/util/settings_schema.h"
 
 namespace comac::methods {
+
+enum class Labeller { Ema, Self };  // the EMA teacher, or the student itself
 
 struct PslabelSettings {
   double lr = 1.25e-5;
   std::string params = "all";
-  std::string labeller = "ema";
+  Labeller labeller = Labeller::Ema;
   double ema = 0.99;
   double median_cap = 0.9;
-  // Reads (and checks) these keys from r; the caller finishes r.
-  void read(json::ConfigReader& r);
-  void write(json::Value& v) const;
+  static const settings::Schema<PslabelSettings>& schema();  // keys, ranges, help
   static PslabelSettings from_json(const json::Value& v, const std::string& where);
 };
 
@@ -51,7 +52,6 @@ class PslabelMethod : public Method {
   }
   virtual void save_extra(ag::Checkpoint&) const {}
   virtual void load_extra(const ag::Checkpoint&) {}
-  virtual void write_settings(json::Value&) const {}
 
   PslabelSettings s_;
   TeacherStudent ts_;

@@ -7,22 +7,19 @@
 
 namespace comac::methods {
 
-TentSettings TentSettings::from_json(const json::Value& v, const std::string& where) {
-  TentSettings s;
-  if (v.is_null()) return s;
-  json::ConfigReader r(v, where);
-  s.lr = r.number("lr", s.lr);
-  read_bn_only_params(r);
-  r.finish();
+const settings::Schema<TentSettings>& TentSettings::schema() {
+  using namespace settings;
+  static const Schema<TentSettings> s = Schema<TentSettings>("tent")
+                                            .number<double>("lr", COMAC_FIELD(lr), at_least(0), "Adam learning rate")
+                                            .constant("params", "bn", "the norm layers' affine parameters adapt");
   return s;
 }
 
-json::Value TentSettings::to_json() const {
-  json::Value v = json::Value::object();
-  v["lr"] = lr;
-  v["params"] = "bn";
-  return v;
+TentSettings TentSettings::from_json(const json::Value& v, const std::string& where) {
+  return schema().from_json(v, where);
 }
+
+json::Value TentSettings::to_json() const { return schema().to_json(*this); }
 
 TentMethod::TentMethod(const models::SourceModel& source, const TentSettings& settings)
     : s_(settings), m_(source, ag::ParamGroup::NormAffine, settings.lr) {}

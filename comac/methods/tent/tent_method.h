@@ -6,6 +6,7 @@
 // Settings ("adapt.tent"): lr 1e-4 (Adam, betas 0.9 / 0.999; a starting point: the paper
 // searched the rate per method and did not print it).
 #pragma once
+#include "comac/util/settings_schema.h"
 #include "comac/methods/common/adapted_model.h"
 #include "comac/methods/method.h"
 
@@ -13,6 +14,7 @@ namespace comac::methods {
 
 struct TentSettings {
   double lr = 1e-4;
+  static const settings::Schema<TentSettings>& schema();  // keys, ranges, help
   static TentSettings from_json(const json::Value& v, const std::string& where);
   json::Value to_json() const;
 };

@@ -7,28 +7,29 @@
 
 namespace comac::methods {
 
-XmudaPlSettings XmudaPlSettings::from_json(const json::Value& v, const std::string& where) {
-  XmudaPlSettings s;
-  if (v.is_null()) return s;
-  json::ConfigReader r(v, where);
-  s.pl.read(r);
-  s.lambda_xm = r.number("lambda_xm", s.lambda_xm);
-  s.xm_heads = r.string("xm_heads", s.xm_heads);
-  s.head2_init = r.string("head2_init", s.head2_init);
-  r.finish();
-  COMAC_CHECK(s.lambda_xm >= 0, where, ": lambda_xm ", s.lambda_xm, " is negative");
-  COMAC_CHECK(s.xm_heads == "second" || s.xm_heads == "main", where, ": xm_heads '", s.xm_heads,
-              "', expected second or main");
-  COMAC_CHECK(s.head2_init == "copy" || s.head2_init == "random", where, ": head2_init '", s.head2_init,
-              "', expected copy or random");
+const settings::Schema<XmudaPlSettings>& XmudaPlSettings::schema() {
+  using namespace settings;
+  static const Schema<XmudaPlSettings> s =
+      Schema<XmudaPlSettings>("xmuda_pl")
+          .include(PslabelSettings::schema(), COMAC_FIELD(pl))
+          .number<double>("lambda_xm", COMAC_FIELD(lambda_xm), at_least(0), "weight of the cross-modal KL")
+          .choice<XmHeads>("xm_heads", COMAC_FIELD(xm_heads), {{"second", XmHeads::Second}, {"main", XmHeads::Main}},
+                           "the imitating heads: the student's own second heads, or the main heads (Latte)")
+          .choice<Head2Init>("head2_init", COMAC_FIELD(head2_init),
+                             {{"copy", Head2Init::Copy}, {"random", Head2Init::Random}},
+                             "second heads start as a copy of the main head, or random");
   return s;
+}
+
+XmudaPlSettings XmudaPlSettings::from_json(const json::Value& v, const std::string& where) {
+  return schema().from_json(v, where);
 }
 
 XmudaPlMethod::XmudaPlMethod(const models::SourceModel& source, const XmudaPlSettings& settings, uint64_t seed)
     : PslabelMethod(source, settings.pl), x_(settings) {
   const bool dual[2] = {source.preset.net2d.dual_head, source.preset.net3d.dual_head};
   COMAC_CHECK(dual[0] == dual[1], "xmuda_pl: the 2D network has dual_head ", dual[0], " and the 3D one ", dual[1]);
-  if (x_.xm_heads != "second" || dual[0]) return;
+  if (x_.xm_heads != XmHeads::Second || dual[0]) return;
   Rng rng(seed ^ 0x4ead2ull);
   ag::Module* nets[2] = {ts_.student.model.net2d.get(), ts_.student.model.net3d.get()};
   for (int m = 0; m < 2; ++m) {
@@ -40,7 +41,7 @@ XmudaPlMethod::XmudaPlMethod(const models::SourceModel& source, const XmudaPlSet
     }
     COMAC_CHECK(w && b, "xmuda_pl: the ", m == 0 ? "2D" : "3D", " network has no head.weight / head.bias");
     head2_[m] = std::make_unique<ag::Linear>(w->size(1), w->size(0), rng);
-    if (x_.head2_init == "copy") {
+    if (x_.head2_init == Head2Init::Copy) {
       head2_[m]->weight.value().copy_from(*w);
       head2_[m]->bias.value().copy_from(*b);
     }
@@ -54,7 +55,7 @@ void XmudaPlMethod::add_losses(const ModalOutputs& so, ag::Var loss[2]) {
     const int o = 1 - m;
     ag::Var imitator;
     Tensor target;
-    if (x_.xm_heads == "main") {
+    if (x_.xm_heads == XmHeads::Main) {
       imitator = ag::relu(so.logits(m));
       target = eval::softmax_rows(ag::relu(ag::Var(so.logits(o).value())).value());
     } else {
@@ -73,12 +74,6 @@ void XmudaPlMethod::save_extra(ag::Checkpoint& ck) const {
 void XmudaPlMethod::load_extra(const ag::Checkpoint& ck) {
   for (int m = 0; m < 2; ++m)
     if (head2_[m]) ck.load_module(m == 0 ? "xmuda.head2_2d" : "xmuda.head2_3d", *head2_[m]);
-}
-
-void XmudaPlMethod::write_settings(json::Value& v) const {
-  v["lambda_xm"] = x_.lambda_xm;
-  v["xm_heads"] = x_.xm_heads;
-  v["head2_init"] = x_.head2_init;
 }
 
 }  // namespace comac::methods

@@ -24,11 +24,15 @@
 
 namespace comac::methods {
 
+enum class XmHeads { Second, Main };   // which heads imitate the other modality
+enum class Head2Init { Copy, Random };  // the second heads' start
+
 struct XmudaPlSettings {
   PslabelSettings pl;
   double lambda_xm = 0.1;
-  std::string xm_heads = "second";
-  std::string head2_init = "copy";
+  XmHeads xm_heads = XmHeads::Second;
+  Head2Init head2_init = Head2Init::Copy;
+  static const settings::Schema<XmudaPlSettings>& schema();  // Pslabel's keys and these
   static XmudaPlSettings from_json(const json::Value& v, const std::string& where);
 };
 
@@ -43,7 +47,7 @@ class XmudaPlMethod : public PslabelMethod {
   void add_losses(const ModalOutputs& student, ag::Var loss[2]) override;
   void save_extra(ag::Checkpoint& ck) const override;
   void load_extra(const ag::Checkpoint& ck) override;
-  void write_settings(json::Value& v) const override;
+  json::Value settings() const override { return XmudaPlSettings::schema().to_json(x_); }
 
  private:
   XmudaPlSettings x_;
