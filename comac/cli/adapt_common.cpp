@@ -69,7 +69,8 @@ models::SourceModel load_source_for_adapt(const std::string& path) {
   return m;
 }
 
-data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames) {
+data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames,
+                           uint64_t stream_seed) {
   COMAC_CHECK(bench == "s2s" || bench == "s2w", "--bench '", bench, "': adaptation runs on s2s or s2w");
   COMAC_CHECK(bench == p.classes, "--bench ", bench, " needs a source model trained for its classes; this one was "
               "trained for ", p.classes, " (comac pretrain --set classes=", bench, ")");
@@ -79,7 +80,18 @@ data::Stream target_stream(const models::Preset& p, const std::string& bench, bo
   o.height = p.target_height;
   o.frames = frames > 0 ? frames : p.target_frames_per_sequence;
   o.classes = p.classes;
-  return data::Stream(data::builtin_stream(bench, "train"), o);
+  data::StreamConfig config = data::builtin_stream(bench, "train");
+  COMAC_CHECK(stream_seed >= 1, "--stream-seed ", stream_seed, ": expected 1 (the benchmark's scenes) or more");
+  if (stream_seed != 1)
+    for (data::SequenceSpec& s : config.sequences) {
+      // splitmix64 of (scene seed, stream seed): parts of one trajectory share their seed, so
+      // they still share the new scene.
+      uint64_t z = s.seed + 0x9e3779b97f4a7c15ull * stream_seed;
+      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+      z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+      s.seed = z ^ (z >> 31);
+    }
+  return data::Stream(config, o);
 }
 
 methods::RunResult run_with_progress(
@@ -134,9 +146,10 @@ void write_results(const std::string& dir, const std::string& stem, const std::v
   for (auto& r : rows) arr.push_back(methods::run_json(r, classes));
   v["results"] = arr;
   v["build"] = build_json();
-  json::write_file(dir + "/" + stem + ".json", v);
   ag::write_file_atomic(dir + "/" + stem + ".csv", methods::table1_csv(rows));
   ag::write_file_atomic(dir + "/" + stem + ".md", methods::table1_markdown(rows));
+  // The JSON last: its presence marks a finished run (comac table skips and collects it).
+  json::write_file(dir + "/" + stem + ".json", v);
 }
 
 }  // namespace comac::cli

@@ -22,7 +22,10 @@ void apply_overrides(json::Value& root, const std::string& spec);
 // checkpoints), else from the checkpoint's own preset.
 models::SourceModel load_source_for_adapt(const std::string& path);
 // The target stream of a benchmark at the checkpoint preset's camera and frame count.
-data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames);
+// stream_seed 1 keeps the benchmark's own scenes; another value draws every simulated
+// sequence's scene afresh from (its seed, stream_seed), the parts of one trajectory alike.
+data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames,
+                           uint64_t stream_seed = 1);
 // Where a resumable run keeps its state (empty dir: not resumable).
 struct ResumeSpec {
   std::string dir;

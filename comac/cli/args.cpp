@@ -8,18 +8,35 @@
 
 namespace comac::cli {
 
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  size_t p = 0;
+  while (p <= s.size()) {
+    size_t e = s.find(',', p);
+    if (e == std::string::npos) e = s.size();
+    if (e > p) out.push_back(s.substr(p, e - p));
+    p = e + 1;
+  }
+  return out;
+}
+
 Args::Args(std::string command, std::string summary)
     : command_(std::move(command)), summary_(std::move(summary)) {
   flag("help", "print this help");
 }
 
 Args& Args::option(const std::string& name, const std::string& default_value, const std::string& help) {
-  opts_.push_back({name, default_value, help, false, false});
+  opts_.push_back({name, default_value, help, false, false, false, {}});
   return *this;
 }
 
 Args& Args::flag(const std::string& name, const std::string& help) {
-  opts_.push_back({name, "", help, true, false});
+  opts_.push_back({name, "", help, true, false, false, {}});
+  return *this;
+}
+
+Args& Args::list(const std::string& name, const std::string& help) {
+  opts_.push_back({name, "", help, false, false, true, {}});
   return *this;
 }
 
@@ -44,6 +61,13 @@ bool Args::parse(const std::vector<std::string>& words) {
     COMAC_CHECK(o, "comac ", command_, ": unknown option --", name, " (see comac ", command_, " --help)");
     if (o->is_flag) {
       COMAC_CHECK(!inline_value, "comac ", command_, ": --", name, " takes no value");
+      o->given = true;
+      continue;
+    }
+    if (o->is_list) {
+      if (inline_value) o->values.push_back(value);
+      while (i + 1 < words.size() && words[i + 1].rfind("--", 0) != 0) o->values.push_back(words[++i]);
+      COMAC_CHECK(!o->values.empty(), "comac ", command_, ": --", name, " needs at least one value");
       o->given = true;
       continue;
     }
@@ -95,13 +119,15 @@ double Args::get_double(const std::string& name) const {
   return x;
 }
 
+std::vector<std::string> Args::get_list(const std::string& name) const { return find(name).values; }
+
 bool Args::has(const std::string& name) const { return find(name).given; }
 bool Args::flag_set(const std::string& name) const { return find(name).given; }
 
 std::string Args::help() const {
   std::string s = "usage: comac " + command_ + " [options]\n  " + summary_ + "\n\noptions:\n";
   for (auto& o : opts_) {
-    std::string left = "  --" + o.name + (o.is_flag ? "" : " VALUE");
+    std::string left = "  --" + o.name + (o.is_flag ? "" : o.is_list ? " VALUE..." : " VALUE");
     if (left.size() < 26) left.resize(26, ' ');
     s += left + " " + o.help;
     if (!o.is_flag && !o.value.empty()) s += " (default: " + o.value + ")";

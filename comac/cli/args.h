@@ -8,6 +8,9 @@
 
 namespace comac::cli {
 
+// "a,b,,c" -> {a, b, c}: the comma-separated values of an option.
+std::vector<std::string> split_list(const std::string& s);
+
 class Args {
  public:
   Args(std::string command, std::string summary);
@@ -16,6 +19,9 @@ class Args {
   Args& option(const std::string& name, const std::string& default_value, const std::string& help);
   // Declares a switch ("--name").
   Args& flag(const std::string& name, const std::string& help);
+  // Declares an option taking one or more values ("--name A B C", up to the next --option;
+  // given twice, the lists join), read with get_list.
+  Args& list(const std::string& name, const std::string& help);
   // Parses argv (the words after the subcommand). Returns false when --help was asked
   // (the help text has been printed).
   bool parse(int argc, char** argv);
@@ -24,6 +30,7 @@ class Args {
   std::string get(const std::string& name) const;
   int64_t get_int(const std::string& name) const;
   double get_double(const std::string& name) const;
+  std::vector<std::string> get_list(const std::string& name) const;
   bool has(const std::string& name) const;  // set on the command line (or a flag given)
   bool flag_set(const std::string& name) const;
   std::string help() const;
@@ -31,7 +38,8 @@ class Args {
  private:
   struct Opt {
     std::string name, value, help;
-    bool is_flag = false, given = false;
+    bool is_flag = false, given = false, is_list = false;
+    std::vector<std::string> values;
   };
   const Opt& find(const std::string& name) const;
   Opt* find_mut(const std::string& name);

@@ -2,10 +2,12 @@
 // prints the paper's Table 1 layout (one column per sequence, then Avg), the per-stage cost
 // and memory, and writes JSON, CSV and Markdown.
 #include <cstdio>
+#include <filesystem>
 
 #include "comac/cli/adapt_common.h"
 #include "comac/cli/args.h"
 #include "comac/methods/method.h"
+#include "comac/util/sha256.h"
 #include "tensor/storage.h"
 #include "tensor/threads.h"
 
@@ -20,29 +22,50 @@ int cmd_adapt(int argc, char** argv) {
       .option("set", "", "settings overrides, e.g. comac.p_rs=0.3,comac.tau_cf=0.5")
       .option("out", "", "folder for the JSON / CSV / Markdown results (default: runs/adapt-<bench>)")
       .option("seed", "1", "random seed of the methods")
+      .option("stream-seed", "1", "seed of the simulated scenes (1: the benchmark's own; others draw new scenes)")
       .option("name", "", "file stem of the results (default: <bench>[-rev])")
+      .option("label", "", "the table row this run fills, recorded in the results (default: the method; one method only)")
       .option("state", "", "folder for the resumable adaptation state (written every --state-every frames)")
       .option("state-every", "25", "frames between two state writes")
       .option("collapse-guard", "0.95:20", "reset to the source model when one class takes FRACTION of the points for FRAMES frames (or off)")
       .option("headroom", "0.5", "tensor memory kept free beyond the largest frame, a fraction of it (tensor/storage.h)")
       .option("threads", "", "threads (default: COMAC_THREADS or 2)")
       .flag("reverse", "play the sequences in reverse order (the paper's 'rev' rows)")
+      .flag("skip-existing", "do nothing when the results JSON exists already (rerunning a table plan runs only what is missing)")
       .flag("etest", "also re-score every sequence at its end (E-Test)");
   if (!args.parse(argc, argv)) return 0;
   if (args.has("threads")) set_num_threads(static_cast<int>(args.get_int("threads")));
   StoragePool::global().set_headroom(args.get_double("headroom"));
   COMAC_CHECK(!args.get("ckpt").empty(), "comac adapt: --ckpt FILE is required");
+  const std::string bench = args.get("bench");
+  const std::string out = args.get("out").empty() ? "runs/adapt-" + bench : args.get("out");
+  const std::string stem = args.get("name").empty() ? bench + (args.flag_set("reverse") ? "-rev" : "") : args.get("name");
+  if (args.flag_set("skip-existing") && std::filesystem::exists(out + "/" + stem + ".json")) {
+    try {
+      json::parse_file(out + "/" + stem + ".json");
+      std::printf("comac adapt: %s/%s.json exists already (--skip-existing): nothing to do\n", out.c_str(), stem.c_str());
+      return 0;
+    } catch (const Error& e) {
+      std::printf("comac adapt: %s/%s.json exists but does not read (%s): running again\n", out.c_str(),
+                  stem.c_str(), e.what());
+    }
+  }
+  const std::string method_list = args.get("method");
+  COMAC_CHECK(args.get("label").empty() || method_list.find(',') == std::string::npos,
+              "comac adapt: --label names the row of one method, not of '", method_list, "'");
+  const int64_t stream_seed = args.get_int("stream-seed");
+  COMAC_CHECK(stream_seed >= 1, "comac adapt: --stream-seed ", stream_seed, ", expected 1 or more");
   models::SourceModel src = load_source_for_adapt(args.get("ckpt"));
   apply_overrides(src.preset.adapt, args.get("set"));
-  const std::string bench = args.get("bench");
-  data::Stream stream = target_stream(src.preset, bench, args.flag_set("reverse"), args.get_int("frames"));
+  data::Stream stream = target_stream(src.preset, bench, args.flag_set("reverse"), args.get_int("frames"),
+                                      static_cast<uint64_t>(stream_seed));
   std::printf("comac adapt: %s on %s%s, %lld sequences x %lld frames, %d threads, build %s\n",
               args.get("method").c_str(), bench.c_str(), args.flag_set("reverse") ? " (reversed)" : "",
               (long long)stream.sequences().size(),
               (long long)(stream.sequences().empty() ? 0 : stream.sequences()[0].frames), num_threads(), build_arch());
   std::printf("adapt settings: %s\n", src.preset.adapt.dump(-1).c_str());
   std::vector<methods::RunResult> rows;
-  std::string list = args.get("method");
+  const std::string& list = method_list;
   for (size_t p = 0; p <= list.size();) {
     size_t e = list.find(',', p);
     if (e == std::string::npos) e = list.size();
@@ -61,6 +84,7 @@ int cmd_adapt(int argc, char** argv) {
       id["reverse"] = args.flag_set("reverse");
       id["frames"] = args.get_int("frames");
       id["seed"] = args.get_int("seed");
+      if (stream_seed != 1) id["stream_seed"] = stream_seed;  // absent in states written before it existed
       id["adapt"] = src.preset.adapt;
       resume.identity = id;
     }
@@ -73,7 +97,6 @@ int cmd_adapt(int argc, char** argv) {
                 num_threads(), r.peak_rss_bytes / 1048576.0, (long long)r.skipped_updates,
                 methods::cost_table_markdown(r).c_str());
   }
-  const std::string out = args.get("out").empty() ? "runs/adapt-" + bench : args.get("out");
   json::Value meta = json::Value::object();
   meta["command"] = "comac adapt";
   meta["checkpoint"] = args.get("ckpt");
@@ -81,7 +104,14 @@ int cmd_adapt(int argc, char** argv) {
   meta["reverse"] = args.flag_set("reverse");
   meta["threads"] = static_cast<int64_t>(num_threads());
   meta["preset"] = models::preset_to_json(src.preset);
-  const std::string stem = args.get("name").empty() ? bench + (args.flag_set("reverse") ? "-rev" : "") : args.get("name");
+  // What comac table --collect matches a result to its planned run by, and checks it against.
+  if (rows.size() == 1) meta["label"] = args.get("label").empty() ? rows[0].method : args.get("label");
+  meta["seed"] = args.get_int("seed");
+  meta["stream_seed"] = stream_seed;
+  meta["frames"] = args.get_int("frames");
+  meta["set"] = args.get("set");
+  meta["commit"] = git_commit();
+  meta["checkpoint_sha256"] = sha256_file(args.get("ckpt"), "checkpoint");
   meta["command_line"] = command_line(argc, argv, "comac adapt");
   write_results(out, stem, rows, data::class_set(src.preset.classes), meta);
   std::printf("\nwrote %s/%s.{json,csv,md}\n", out.c_str(), stem.c_str());

@@ -34,23 +34,90 @@ TableRow row_from_run_json(const json::Value& run, const std::string& label, con
 }
 
 namespace {
-std::string f1(double v) {
+std::string fmt(const char* f, double v) {
   char b[32];
-  std::snprintf(b, sizeof b, "%.1f", v);
+  std::snprintf(b, sizeof b, f, v);
   return b;
 }
+std::string f1(double v) { return fmt("%.1f", v); }
+
+bool any_means(const std::vector<TableRow>& rows) {
+  for (auto& r : rows)
+    if (r.n > 1) return true;
+  return false;
+}
+
+// Column col of a row (col == sequences: the average) and its standard deviation.
+double value(const TableRow& r, size_t col) { return col < r.miou.size() ? r.miou[col] : r.avg; }
+double spread(const TableRow& r, size_t col) {
+  if (r.n <= 1) return 0.0;
+  return col < r.miou_std.size() ? r.miou_std[col] : r.avg_std;
+}
+
+// Which cells of a column are bold (see table_markdown).
+std::vector<bool> bold_cells(const std::vector<TableRow>& rows, size_t col) {
+  std::vector<bool> bold(rows.size(), false);
+  if (rows.size() < 2) return bold;
+  size_t top = 0;
+  for (size_t i = 1; i < rows.size(); ++i)
+    if (value(rows[i], col) > value(rows[top], col)) top = i;
+  if (!any_means(rows)) {
+    for (size_t i = 0; i < rows.size(); ++i) bold[i] = std::fabs(value(rows[i], col) - value(rows[top], col)) < 1e-9;
+    return bold;
+  }
+  bool clear = true;
+  for (size_t i = 0; i < rows.size(); ++i)
+    if (i != top)
+      clear = clear && value(rows[top], col) - value(rows[i], col) > spread(rows[top], col) + spread(rows[i], col);
+  bold[top] = clear;
+  return bold;
+}
 }  // namespace
+
+TableRow mean_row(const std::vector<TableRow>& runs) {
+  COMAC_CHECK(!runs.empty(), "table: a row without runs");
+  if (runs.size() == 1) return runs.front();
+  const TableRow& first = runs.front();
+  for (const TableRow& r : runs)
+    COMAC_CHECK(r.sequences == first.sequences && r.curve.size() == first.curve.size(), "table: the runs of row '",
+                first.label, "' cover other sequences or frames (", r.sequences.size(), " sequences, ", r.curve.size(),
+                " frames against ", first.sequences.size(), " and ", first.curve.size(), ")");
+  const double n = static_cast<double>(runs.size());
+  auto mean_sd = [&](auto get, double& mean, double& sd) {
+    mean = 0;
+    for (const TableRow& r : runs) mean += get(r);
+    mean /= n;
+    double ss = 0;
+    for (const TableRow& r : runs) ss += (get(r) - mean) * (get(r) - mean);
+    sd = std::sqrt(ss / (n - 1));
+  };
+  TableRow m = first;
+  m.n = static_cast<int64_t>(runs.size());
+  m.miou_std.assign(first.miou.size(), 0.0);
+  for (size_t i = 0; i < first.miou.size(); ++i)
+    mean_sd([i](const TableRow& r) { return r.miou[i]; }, m.miou[i], m.miou_std[i]);
+  mean_sd([](const TableRow& r) { return r.avg; }, m.avg, m.avg_std);
+  double unused = 0;
+  mean_sd([](const TableRow& r) { return r.ms_per_frame; }, m.ms_per_frame, unused);
+  mean_sd([](const TableRow& r) { return r.peak_mb; }, m.peak_mb, unused);
+  for (size_t f = 0; f < first.curve.size(); ++f) {  // frames without a score (NaN) in every run stay NaN
+    double sum = 0;
+    int count = 0;
+    for (const TableRow& r : runs)
+      if (!std::isnan(r.curve[f])) sum += r.curve[f], ++count;
+    m.curve[f] = count ? sum / count : NAN;
+  }
+  return m;
+}
 
 std::string table_markdown(const std::vector<TableRow>& rows, const std::string& caption) {
   if (rows.empty()) return "";
   const auto& seqs = rows.front().sequences;
   const size_t n = seqs.size();
-  std::vector<double> best(n + 1, -1e30);
-  for (auto& r : rows) {
+  for (auto& r : rows)
     COMAC_CHECK(r.sequences == seqs, "table: row '", r.label, "' has other sequences than '", rows.front().label, "'");
-    for (size_t i = 0; i < n; ++i) best[i] = std::max(best[i], r.miou[i]);
-    best[n] = std::max(best[n], r.avg);
-  }
+  std::vector<std::vector<bool>> bold;
+  for (size_t c = 0; c <= n; ++c) bold.push_back(bold_cells(rows, c));
   std::string t;
   if (!caption.empty()) t += caption + "\n\n";
   t += "| Method | Type |";
@@ -58,26 +125,32 @@ std::string table_markdown(const std::vector<TableRow>& rows, const std::string&
   t += " Avg | ms/frame | peak MB |\n|---|---|";
   for (size_t i = 0; i < n + 3; ++i) t += "---|";
   t += "\n";
-  auto cell = [&](double v, size_t col) {
-    return std::fabs(v - best[col]) < 1e-9 && rows.size() > 1 ? "**" + f1(v) + "**" : f1(v);
-  };
-  for (auto& r : rows) {
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const TableRow& r = rows[k];
+    auto cell = [&](size_t col) {
+      std::string v = f1(value(r, col));
+      if (r.n > 1) v += " ± " + f1(spread(r, col));
+      return bold[col][k] ? "**" + v + "**" : v;
+    };
     t += "| " + r.label + " | " + r.type + " |";
-    for (size_t i = 0; i < n; ++i) t += " " + cell(r.miou[i], i) + " |";
-    t += " " + cell(r.avg, n) + " | " + f1(r.ms_per_frame) + " | " + f1(r.peak_mb) + " |\n";
+    for (size_t i = 0; i < n; ++i) t += " " + cell(i) + " |";
+    t += " " + cell(n) + " | " + f1(r.ms_per_frame) + " | " + f1(r.peak_mb) + " |\n";
   }
   return t;
 }
 
 std::string table_csv(const std::vector<TableRow>& rows) {
   if (rows.empty()) return "";
+  // Rows of several runs add a standard deviation after each value, and the run count.
+  const bool sd = any_means(rows);
   std::string t = "method,type";
-  for (auto& s : rows.front().sequences) t += "," + s;
-  t += ",avg,ms_per_frame,peak_mb\n";
+  for (auto& s : rows.front().sequences) t += "," + s + (sd ? "," + s + "_std" : "");
+  t += sd ? ",avg,avg_std,n,ms_per_frame,peak_mb\n" : ",avg,ms_per_frame,peak_mb\n";
   for (auto& r : rows) {
     t += r.label + "," + r.type;
-    for (double v : r.miou) t += "," + f1(v);
-    t += "," + f1(r.avg) + "," + f1(r.ms_per_frame) + "," + f1(r.peak_mb) + "\n";
+    for (size_t c = 0; c <= r.miou.size(); ++c) t += "," + f1(value(r, c)) + (sd ? "," + fmt("%.2f", spread(r, c)) : "");
+    if (sd) t += "," + std::to_string(r.n);
+    t += "," + f1(r.ms_per_frame) + "," + f1(r.peak_mb) + "\n";
   }
   return t;
 }
@@ -92,6 +165,13 @@ json::Value table_json(const std::vector<TableRow>& rows) {
     for (size_t i = 0; i < r.sequences.size(); ++i) m[r.sequences[i]] = r.miou[i];
     v["miou"] = m;
     v["avg"] = r.avg;
+    if (r.n > 1) {
+      json::Value sd = json::Value::object();
+      for (size_t i = 0; i < r.sequences.size(); ++i) sd[r.sequences[i]] = r.miou_std[i];
+      v["miou_std"] = sd;
+      v["avg_std"] = r.avg_std;
+      v["n"] = r.n;
+    }
     v["ms_per_frame"] = r.ms_per_frame;
     v["peak_mb"] = r.peak_mb;
     a.push_back(v);

@@ -11,7 +11,9 @@ namespace comac::models {
 namespace {
 
 // The paper's networks (METHODS.md section 3) and xMUDA's recipe (100k iterations, batch 8,
-// Adam 1e-3, /10 at 80k and 90k); target frames at 480 x 302.
+// Adam 1e-3, /10 at 80k and 90k); target frames at 480 x 302. "task" is what one adaptation
+// run asks of a cluster node (comac table --slurm): a CoMAC run at this size peaked at 1.53 GB
+// resident on 2 threads (12 frames), so 3 GB leaves room for long streams.
 const char* kPaper = R"({
   "name": "paper",
   "classes": "s2s",
@@ -25,6 +27,7 @@ const char* kPaper = R"({
                "crop": [480, 302], "hflip": 0.5, "color_jitter": 0.4,
                "rotation_noise": 0.1, "flip_y": 0.5, "rotate_z": true, "translate": true,
                "checkpoint_every": 1000, "seed": 1},
+  "task": {"threads": 2, "memory_mb": 3072},
   "adapt": {}
 })";
 
@@ -42,6 +45,7 @@ const char* kPaper = R"({
 // and the learning rate higher (1e-3 instead of 1.25e-5: `comac sweep` over 1e-4..3e-3 found it
 // best on s2s; the scores move by less than one point across that range). Every baseline's
 // learning rate is the better of 1e-4 and 1e-3 in the same sweep on s2s, as the paper tuned all.
+// A run's task: 2 threads, 1 GB (the 10,000-frame soak peaks at 333 MB resident).
 const char* kEmbedded = R"({
   "name": "embedded",
   "classes": "s2s",
@@ -55,6 +59,7 @@ const char* kEmbedded = R"({
                "crop": [240, 151], "hflip": 0.5, "color_jitter": 0.4,
                "rotation_noise": 0.1, "flip_y": 0.5, "rotate_z": true, "translate": true,
                "checkpoint_every": 400, "seed": 1},
+  "task": {"threads": 2, "memory_mb": 1024},
   "adapt": {"comac": {"n_q": 1024, "n_enq": 50, "resize": [0.5, 0.75], "rotate": [90, 180, 270],
                       "lr": 1e-3, "lambda_s": 0.99},
             "tent": {"lr": 1e-4}, "pslabel": {"lr": 1e-3}, "xmuda_pl": {"lr": 1e-3}, "mmtta": {"lr": 1e-3},
@@ -194,6 +199,12 @@ Preset parse_preset(const json::Value& doc, const std::string& origin) {
     q.seed = static_cast<uint64_t>(int_in(t, "seed", static_cast<int64_t>(q.seed), 0, int64_t{1} << 53));
     t.finish();
   }
+  if (r.has("task")) {
+    json::ConfigReader t = r.section("task");
+    p.task_threads = int_in(t, "threads", p.task_threads, 1, 4096);
+    p.task_memory_mb = int_in(t, "memory_mb", p.task_memory_mb, 1, int64_t{1} << 30);
+    t.finish();
+  }
   p.adapt = r.has("adapt") ? r.value("adapt") : json::Value::object();
   r.finish();
   const int64_t classes = p.classes == "s2s" || p.classes == "s2w" ? 11 : 0;
@@ -257,6 +268,9 @@ json::Value preset_to_json(const Preset& p) {
   t["class_weights"] = q.class_weights;
   t["checkpoint_every"] = q.checkpoint_every;
   t["seed"] = static_cast<int64_t>(q.seed);
+  json::Value& task = v["task"];
+  task["threads"] = p.task_threads;
+  task["memory_mb"] = p.task_memory_mb;
   v["adapt"] = p.adapt;
   return v;
 }

@@ -41,6 +41,9 @@ struct Preset {
   Net2DConfig net2d;
   Net3DConfig net3d;
   PretrainRecipe pretrain;
+  // What one adaptation run asks of a cluster node (comac table --slurm: cpus and memory per
+  // task). Not part of any result: a run gives the same bits at any thread count.
+  int64_t task_threads = 2, task_memory_mb = 4096;
   json::Value adapt;  // method settings ("comac": {...}, "tent": {...}); read by the methods
   json::Value source_json;  // the document it was read from, for dumps and checkpoints
 };

@@ -39,11 +39,11 @@ ClassStats get_stats(const ag::Checkpoint& ck, const std::string& p, int64_t K, 
   return s;
 }
 // What must agree between a checkpoint's preset and the one in use: everything but the
-// adaptation settings and the pre-training schedule's bookkeeping.
+// adaptation settings, the pre-training schedule's bookkeeping and the cluster task size.
 json::Value architecture(const json::Value& preset) {
   json::Value v = json::Value::object();
   for (auto& [k, x] : preset.items())
-    if (k != "adapt" && k != "name" && k != "target_frames_per_sequence") v[k] = x;
+    if (k != "adapt" && k != "name" && k != "target_frames_per_sequence" && k != "task") v[k] = x;
   return v;
 }
 }  // namespace
