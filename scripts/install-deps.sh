@@ -6,7 +6,8 @@ pkgs=(build-essential cmake ninja-build ccache pkg-config
       libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
       libsuitesparse-dev libembree-dev libpng-dev zlib1g-dev
       libabsl-dev robin-map-dev
-      clang libclang-rt-14-dev libomp-dev)  # clang: the libFuzzer targets (fuzz/, COMAC_FUZZ)
+      clang libclang-rt-14-dev libomp-dev  # clang: the libFuzzer targets (fuzz/, COMAC_FUZZ)
+      parallel)                            # GNU parallel: the table plan test (tests/reliability/table_engines.sh)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
