@@ -65,13 +65,7 @@ int cmd_adapt(int argc, char** argv) {
               (long long)(stream.sequences().empty() ? 0 : stream.sequences()[0].frames), num_threads(), build_arch());
   std::printf("adapt settings: %s\n", src.preset.adapt.dump(-1).c_str());
   std::vector<methods::RunResult> rows;
-  const std::string& list = method_list;
-  for (size_t p = 0; p <= list.size();) {
-    size_t e = list.find(',', p);
-    if (e == std::string::npos) e = list.size();
-    const std::string name = list.substr(p, e - p);
-    p = e + 1;
-    if (name.empty()) continue;
+  for (const std::string& name : split_list(method_list)) {
     ResumeSpec resume;
     resume.collapse_guard = args.get("collapse-guard");
     if (!args.get("state").empty()) {

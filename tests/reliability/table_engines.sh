@@ -8,15 +8,11 @@
 # script, with no Slurm here, runs once per task index with SLURM_ARRAY_TASK_ID set.
 set -euo pipefail
 comac=$1 here=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp"
-export COMAC_THREADS=1
+. "$here/tiny_table_env.sh"
 command -v parallel >/dev/null || { echo "GNU parallel is not installed (scripts/install-deps.sh)"; exit 1; }
 ms() { date +%s%3N; }
 # A repository of its own, so that the runs have a commit to record and the test can make another.
 git init -q . && git -c user.name=t -c user.email=t@t commit -q --allow-empty -m first
-"$comac" pretrain --preset "$here/tiny_preset.json" --out pt >/dev/null
 t=(--preset "$here/tiny_preset.json" --bench s2s --ckpt-s2s pt/source.ckpt --methods source,comac --frames 2)
 
 start=$(ms)

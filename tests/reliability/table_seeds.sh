@@ -6,11 +6,7 @@
 # alone, and the stream's seed (--seed-of stream) changes the scenes.
 set -euo pipefail
 comac=$1 here=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cd "$tmp"
-export COMAC_THREADS=1
-"$comac" pretrain --preset "$here/tiny_preset.json" --out pt >/dev/null
+. "$here/tiny_table_env.sh"
 t=(--preset "$here/tiny_preset.json" --bench s2s --ckpt-s2s pt/source.ckpt --methods source,comac --frames 2 --no-rev)
 
 "$comac" table "${t[@]}" --out one --plan one.plan >/dev/null
