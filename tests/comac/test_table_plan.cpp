@@ -139,9 +139,11 @@ TEST(TablePlan, HashMovesWithEveryFieldItCovers) {
   variants[7].frames = 3;
   variants[8].checkpoint_sha256 = std::string(64, '0');
   variants[9].commit = "0123456789012345678901234567890123456789";
-  variants[10].arch = "x86-64";
-  variants[11].simd = "sse2";
-  variants[12].embree_isa = "avx2";
+  // Changed from whatever this build and environment give (the portable build's SIMD level is
+  // sse2, a run may force an Embree ISA).
+  variants[10].arch = base.arch + "-other";
+  variants[11].simd = base.simd + "-other";
+  variants[12].embree_isa = base.embree_isa + "-other";
   for (size_t i = 0; i < variants.size(); ++i) EXPECT_NE(variants[i].hash(), base.hash()) << "field " << i;
   PlannedRun moved = base;
   moved.checkpoint = "/elsewhere/source.ckpt";  // the path is not part of the result
