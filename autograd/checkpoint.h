@@ -57,9 +57,6 @@ class Checkpoint {
   std::string source_;  // the file it was loaded from
 };
 
-// Writes `bytes` to `path` atomically: a temp file beside it, fsync, rename, fsync of the
-// folder. The old file stays intact until the new one is complete.
-void write_file_atomic(const std::string& path, const std::string& bytes);
 // 64-bit checksum (FNV-1a over 8-byte words, then the tail bytes).
 uint64_t checksum64(const void* data, size_t n);
 

@@ -5,9 +5,9 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "autograd/checkpoint.h"
 #include "comac/eval/plot.h"
 #include "comac/methods/method.h"
+#include "tensor/file_io.h"
 
 namespace comac::cli {
 
@@ -146,8 +146,8 @@ void write_results(const std::string& dir, const std::string& stem, const std::v
   for (auto& r : rows) arr.push_back(methods::run_json(r, classes));
   v["results"] = arr;
   v["build"] = build_json();
-  ag::write_file_atomic(dir + "/" + stem + ".csv", methods::table1_csv(rows));
-  ag::write_file_atomic(dir + "/" + stem + ".md", methods::table1_markdown(rows));
+  comac::write_file_atomic(dir + "/" + stem + ".csv", methods::table1_csv(rows));
+  comac::write_file_atomic(dir + "/" + stem + ".md", methods::table1_markdown(rows));
   // The JSON last: its presence marks a finished run (comac table skips and collects it).
   json::write_file(dir + "/" + stem + ".json", v);
 }

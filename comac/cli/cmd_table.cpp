@@ -11,7 +11,6 @@
 #include <filesystem>
 #include <map>
 
-#include "autograd/checkpoint.h"
 #include "comac/cli/adapt_common.h"
 #include "comac/cli/args.h"
 #include "comac/cli/job_pool.h"
@@ -20,6 +19,7 @@
 #include "comac/cli/table_report.h"
 #include "comac/methods/method.h"
 #include "comac/train/pretrain.h"
+#include "tensor/file_io.h"
 
 namespace comac::cli {
 
@@ -64,7 +64,7 @@ void write_missing(const Plan& plan, const Collection& c, const std::string& com
     rest.runs.push_back(plan.runs[i]);
     std::printf("  line %zu: %s\n", i + 1, plan.runs[i].key().c_str());
   }
-  ag::write_file_atomic(path, plan_text(rest, comac));
+  comac::write_file_atomic(path, plan_text(rest, comac));
 }
 
 void print_notes(const char* what, const std::vector<std::string>& notes) {
@@ -147,11 +147,11 @@ int cmd_table(int argc, char** argv) {
       if (plan_path.size() > 7 && plan_path.compare(plan_path.size() - 7, 7, ".sbatch") == 0) plan_path.resize(plan_path.size() - 7);
       plan_path += ".plan";
     }
-    ag::write_file_atomic(plan_path, plan_text(plan, args.get("comac")));
+    comac::write_file_atomic(plan_path, plan_text(plan, args.get("comac")));
     std::printf("comac table: wrote %zu runs to %s (results to %s/<run>_<hash>.json; GNU parallel: parallel -j N < %s)\n",
                 plan.runs.size(), plan_path.c_str(), parts.c_str(), plan_path.c_str());
     if (args.has("slurm")) {
-      ag::write_file_atomic(args.get("slurm"), slurm_script(plan, plan_path, "comac-table-" + base.name));
+      comac::write_file_atomic(args.get("slurm"), slurm_script(plan, plan_path, "comac-table-" + base.name));
       std::printf("comac table: wrote the Slurm array job %s (%zu tasks, %lld cpus and %lld MB each): sbatch %s\n",
                   args.get("slurm").c_str(), plan.runs.size(), (long long)plan.task_threads,
                   (long long)plan.task_memory_mb, args.get("slurm").c_str());

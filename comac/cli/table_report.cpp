@@ -4,11 +4,11 @@
 #include <cstdio>
 #include <map>
 
-#include "autograd/checkpoint.h"
 #include "comac/data/io/png.h"
 #include "comac/eval/plot.h"
 #include "comac/eval/results_table.h"
 #include "comac/version.h"
+#include "tensor/file_io.h"
 
 namespace comac::cli {
 
@@ -160,7 +160,7 @@ void write_table_report(const Plan& plan, const Collection& col, const ReportCon
       const std::string table = eval::table_markdown(rows, caption);
       md += table + "\n";
       std::printf("\n%s", table.c_str());
-      ag::write_file_atomic(ctx.out + "/" + stem + ".csv", eval::table_csv(rows));
+      comac::write_file_atomic(ctx.out + "/" + stem + ".csv", eval::table_csv(rows));
       all[stem] = eval::table_json(rows);
       if (!abl) {  // mIoU over time of every forward row
         write_plot(ctx.out, b, rows);
@@ -168,7 +168,7 @@ void write_table_report(const Plan& plan, const Collection& col, const ReportCon
       }
     }
   }
-  ag::write_file_atomic(ctx.out + "/README.md", md);
+  comac::write_file_atomic(ctx.out + "/README.md", md);
   json::write_file(ctx.out + "/results.json", all);
 }
 

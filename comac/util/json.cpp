@@ -7,8 +7,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "autograd/checkpoint.h"
 #include "tensor/error.h"
+#include "tensor/file_io.h"
 
 namespace comac::json {
 
@@ -406,7 +406,7 @@ Value parse_file(const std::string& path) {
   return parse(ss.str(), path);
 }
 
-void write_file(const std::string& path, const Value& v) { ag::write_file_atomic(path, v.dump() + "\n"); }
+void write_file(const std::string& path, const Value& v) { comac::write_file_atomic(path, v.dump() + "\n"); }
 
 ConfigReader::ConfigReader(const Value& obj, std::string where)
     : obj_(&obj), where_(std::move(where)), used_(std::make_shared<std::vector<std::string>>()) {

@@ -1,0 +1,12 @@
+// File writes every layer shares (checkpoints, results, JSON), here at the base so that the
+// command line and the JSON code need not reach into autograd for them.
+#pragma once
+#include <string>
+
+namespace comac {
+
+// Writes `bytes` to `path` atomically: a temp file beside it, fsync, rename, fsync of the
+// folder. The old file stays intact until the new one is complete.
+void write_file_atomic(const std::string& path, const std::string& bytes);
+
+}  // namespace comac
