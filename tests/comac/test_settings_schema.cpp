@@ -85,6 +85,8 @@ TEST(SettingsSchema, BadValuesNameTheKeyAndWhatIsAllowed) {
   EXPECT_NE(e.find("n_enq 9 exceeds n_q 8"), std::string::npos) << e;
   e = comac_err(R"({"resize": [0.5, -1]})");
   EXPECT_NE(e.find("resize has -1, outside > 0"), std::string::npos) << e;
+  e = comac_err(R"({"views_2d": 1000000000000})");
+  EXPECT_NE(e.find("views_2d 1000000000000 outside [0, 64]"), std::string::npos) << e;
   e = comac_err(R"({"p_rs_typo": 0.3})");
   EXPECT_NE(e.find("p_rs_typo"), std::string::npos) << e;
   e = comac_err(R"({"raw_only": true, "aug_only": true})");

@@ -4,26 +4,29 @@
 
 namespace comac::methods {
 
+namespace {
+// A "views_2d" / "views_3d" shorthand: N in [0, 64] views, set by `apply`.
+std::function<void(ComacSettings&, json::ConfigReader&)> view_count(const char* key,
+                                                                     void (*apply)(ComacSettings&, int)) {
+  return [key, apply](ComacSettings& c, json::ConfigReader& r) {
+    if (!r.has(key)) return;
+    const int64_t n = r.integer(key);
+    COMAC_CHECK(n >= 0 && n <= 64, r.where(), ": ", key, " ", n, " outside [0, 64]");
+    apply(c, static_cast<int>(n));
+  };
+}
+}  // namespace
+
 const settings::Schema<ComacSettings>& ComacSettings::schema() {
   using namespace settings;
   static const Schema<ComacSettings> s = [] {
     Schema<ComacSettings> t("comac");
     t.numbers("resize", COMAC_FIELD(resize), positive(), "2D views: image scale factors (eq. 3)")
         .numbers("rotate", COMAC_FIELD(rotate), any_finite(), "3D views: rotations about z, degrees")
-        .shorthand("views_2d", ">= 0", "N evenly spaced resizes in [0.5, 1) instead of resize (Table 2)",
-                   [](ComacSettings& c, json::ConfigReader& r) {
-                     if (!r.has("views_2d")) return;
-                     const int64_t n = r.integer("views_2d");
-                     COMAC_CHECK(n >= 0, r.where(), ": views_2d ", n, " is negative");
-                     c.resize = even_resize_factors(static_cast<int>(n));
-                   })
-        .shorthand("views_3d", ">= 0", "N evenly spaced rotations in (0, 360) instead of rotate (Table 2)",
-                   [](ComacSettings& c, json::ConfigReader& r) {
-                     if (!r.has("views_3d")) return;
-                     const int64_t n = r.integer("views_3d");
-                     COMAC_CHECK(n >= 0, r.where(), ": views_3d ", n, " is negative");
-                     c.rotate = even_rotation_angles(static_cast<int>(n));
-                   })
+        .shorthand("views_2d", "[0, 64]", "N evenly spaced resizes in [0.5, 1) instead of resize (Table 2)",
+                   view_count("views_2d", [](ComacSettings& c, int n) { c.resize = even_resize_factors(n); }))
+        .shorthand("views_3d", "[0, 64]", "N evenly spaced rotations in (0, 360) instead of rotate (Table 2)",
+                   view_count("views_3d", [](ComacSettings& c, int n) { c.rotate = even_rotation_angles(n); }))
         .integer("n_q", COMAC_FIELD(n_q), at_least(1), "queue length per class N_q (eq. 2, 12)")
         .integer("n_enq", COMAC_FIELD(n_enq), at_least(0), "confident features enqueued per class N_enq (eq. 11)")
         .number<double>("p_rs", COMAC_FIELD(p_rs), between(0, 1), "restore probability p_rs (eq. 13)")
