@@ -1,5 +1,6 @@
 // comac settings: every method's settings from its field table (key, default, allowed values,
-// meaning), and what a preset's "adapt" block sets over those defaults. `--set method.key=value`
+// meaning), and what a preset's "adapt" block sets over those defaults; `--method preset`: the
+// preset's own field table, with the chosen preset's values as the defaults column. `--set method.key=value`
 // on adapt, table, sweep and soak takes these keys.
 #include <cstdio>
 
@@ -11,11 +12,15 @@ namespace comac::cli {
 
 int cmd_settings(int argc, char** argv) {
   Args args("settings", "list each method's settings: key, default, allowed values, meaning");
-  args.option("method", "all", "one method, or all")
+  args.option("method", "all", "one method, all, or preset (the preset document's keys)")
       .option("preset", "embedded", "also show what this preset's \"adapt\" block sets (embedded, paper or a .json)");
   if (!args.parse(argc, argv)) return 0;
   const std::string only = args.get("method");
   const models::Preset preset = models::load_preset(args.get("preset"));
+  if (only == "preset") {
+    std::printf("## preset %s\n\n%s", preset.name.c_str(), models::preset_schema().help(preset).c_str());
+    return 0;
+  }
   bool found = false;
   for (const std::string& m : methods::method_names()) {
     if (only != "all" && only != m) continue;

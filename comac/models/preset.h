@@ -12,6 +12,7 @@
 #include "comac/models/net2d.h"
 #include "comac/models/net3d.h"
 #include "comac/util/json.h"
+#include "comac/util/settings_schema.h"
 
 namespace comac::models {
 
@@ -48,6 +49,8 @@ struct Preset {
   json::Value source_json;  // the document it was read from, for dumps and checkpoints
 };
 
+// Every key of a preset document: read, written, checked and listed from this one table.
+const settings::Schema<Preset>& preset_schema();
 // "embedded", "paper", or a path to a JSON file.
 Preset load_preset(const std::string& name_or_path);
 Preset parse_preset(const json::Value& doc, const std::string& origin);

@@ -9,6 +9,7 @@
 #include <functional>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -44,6 +45,7 @@ class Schema {
     std::function<void(S&, json::ConfigReader&)> read;  // reads and validates one key
     std::function<json::Value(const S&)> write;         // empty: an input-only key
   };
+  using Rows = std::function<std::string(const S&, const std::string& prefix)>;  // a section's help rows
 
   explicit Schema(std::string what) : what_(std::move(what)) {}
 
@@ -56,22 +58,100 @@ class Schema {
                 [=](S& s, json::ConfigReader& cr) {
                   T& f = get(s);
                   const double v = cr.number(name, static_cast<double>(f));
-                  COMAC_CHECK(r.contains(v), cr.where(), ": ", name, " ", format_number(v), " outside ", r.text());
-                  f = static_cast<T>(v);
+                  // Checked in T, after the cast (a float field's 0.99 is 0.99000001f, which must
+                  // read back once written), and only a value T holds is cast.
+                  COMAC_CHECK(std::fabs(v) <= std::numeric_limits<T>::max(), cr.where(), ": ", name, " ",
+                              format_number(v), " outside ", r.text());
+                  const T t = static_cast<T>(v);
+                  COMAC_CHECK(in_range<T>(r, t), cr.where(), ": ", name, " ", format_number(v), " outside ",
+                              r.text());
+                  f = t;
                 },
                 [=](const S& s) { return json::Value(static_cast<double>(get(s))); }});
   }
+  // Any integer type (int, int64_t, uint64_t): the JSON integer is range-checked before the
+  // cast, so a value the field cannot hold is an error, never a wrap.
   template <class Get>
   Schema& integer(const char* name, Get get, Range r, const char* help) {
+    using T = std::remove_reference_t<decltype(get(std::declval<S&>()))>;
+    static_assert(std::is_integral_v<T>);
     return add({name, r.text(), help,
                 [=](S& s, json::ConfigReader& cr) {
-                  int64_t& f = get(s);
-                  const int64_t v = cr.integer(name, f);
+                  T& f = get(s);
+                  const int64_t v = cr.integer(name, static_cast<int64_t>(f));
                   COMAC_CHECK(r.contains(static_cast<double>(v)), cr.where(), ": ", name, " ", v, " outside ",
                               r.text());
-                  f = v;
+                  f = static_cast<T>(v);
+                },
+                [=](const S& s) { return json::Value(static_cast<int64_t>(get(s))); }});
+  }
+  // A list of integers (std::vector<int64_t>), each in r; `count` > 0: exactly that many.
+  template <class Get>
+  Schema& integers(const char* name, Get get, Range r, const char* help, size_t count = 0) {
+    const std::string what = (count ? std::to_string(count) + " integers, each " : "integers, each ") + r.text();
+    return add({name, what, help,
+                [=](S& s, json::ConfigReader& cr) {
+                  std::vector<int64_t>& f = get(s);
+                  if (!cr.has(name)) return;
+                  const std::vector<double> d = cr.numbers(name, {});
+                  COMAC_CHECK(count == 0 || d.size() == count, cr.where(), ": ", name, " has ", d.size(),
+                              " entries, expected ", count);
+                  f.clear();
+                  for (double v : d) {
+                    COMAC_CHECK(std::floor(v) == v && r.contains(v), cr.where(), ": ", name, " has ",
+                                format_number(v), ", expected integers in ", r.text());
+                    f.push_back(static_cast<int64_t>(v));
+                  }
+                },
+                [=](const S& s) {
+                  json::Value a = json::Value::array();
+                  for (int64_t v : get(s)) a.push_back(json::Value(v));
+                  return a;
+                }});
+  }
+  // Two integers written as one [first, second] key (an image's [width, height]).
+  template <class GetA, class GetB>
+  Schema& integer_pair(const char* name, GetA get_a, GetB get_b, Range r, const char* help) {
+    return add({name, "[w, h], each " + r.text(), help,
+                [=](S& s, json::ConfigReader& cr) {
+                  if (!cr.has(name)) return;
+                  const std::vector<double> d = cr.numbers(name, {});
+                  COMAC_CHECK(d.size() == 2, cr.where(), ": ", name, " must be [width, height], has ", d.size(),
+                              " entries");
+                  for (double v : d)
+                    COMAC_CHECK(std::floor(v) == v && r.contains(v), cr.where(), ": ", name, " has ",
+                                format_number(v), ", expected integers in ", r.text());
+                  get_a(s) = static_cast<int64_t>(d[0]);
+                  get_b(s) = static_cast<int64_t>(d[1]);
+                },
+                [=](const S& s) {
+                  json::Value a = json::Value::array();
+                  a.push_back(json::Value(static_cast<int64_t>(get_a(s))));
+                  a.push_back(json::Value(static_cast<int64_t>(get_b(s))));
+                  return a;
+                }});
+  }
+  // A free string; `required`: a missing key is an error naming it.
+  template <class Get>
+  Schema& text(const char* name, Get get, const char* help, bool required = false) {
+    return add({name, required ? "text, required" : "text", help,
+                [=](S& s, json::ConfigReader& cr) {
+                  std::string& f = get(s);
+                  f = required ? cr.string(name) : cr.string(name, f);
                 },
                 [=](const S& s) { return json::Value(get(s)); }});
+  }
+  // A JSON object kept as it is (read by someone else: a preset's "adapt" block).
+  template <class Get>
+  Schema& object(const char* name, Get get, const char* help) {
+    return add({name, "object", help,
+                [=](S& s, json::ConfigReader& cr) {
+                  json::Value& f = get(s);
+                  if (!cr.has(name)) return;
+                  f = cr.value(name);
+                  COMAC_CHECK(f.is_object(), cr.where(), ": ", name, " must be an object");
+                },
+                [=](const S& s) { return get(s); }});
   }
   template <class Get>
   Schema& boolean(const char* name, Get get, const char* help) {
@@ -136,8 +216,31 @@ class Schema {
       add({f.name, f.range, f.help, [=](S& s, json::ConfigReader& cr) { rd(get(s), cr); },
            wr ? std::function<json::Value(const S&)>([=](const S& s) { return wr(get(s)); })
               : std::function<json::Value(const S&)>()});
+      if (auto rw = sub.rows_of(f.name))
+        rows_.emplace_back(f.name, [=](const S& d, const std::string& prefix) { return rw(get(d), prefix); });
     }
     for (const auto& c : sub.checks()) checks_.push_back([=](const S& s, const std::string& w) { c(get(s), w); });
+    return *this;
+  }
+  // A nested object "name": {...} whose keys are the fields of `sub` (a schema of the struct
+  // `get` reaches inside S); written nested, listed in help() as name.key. `required`: the
+  // object must be present.
+  template <class T, class Get>
+  Schema& section(const char* name, const Schema<T>& sub, Get get, bool required, const char* help) {
+    const std::string key = name;
+    add({key, "object", help,
+         [=](S& s, json::ConfigReader& cr) {
+           if (!required && !cr.has(key)) return;
+           json::ConfigReader n = cr.section(key);
+           for (const auto& g : sub.fields()) g.read(get(s), n);
+           n.finish();
+         },
+         [=](const S& s) { return sub.to_json(get(s)); }});
+    rows_.emplace_back(key, [=](const S& d, const std::string& prefix) {
+      return sub.help_rows(get(d), prefix + key + ".");
+    });
+    for (const auto& c : sub.checks())
+      checks_.push_back([=](const S& s, const std::string& w) { c(get(s), w + ": " + key); });
     return *this;
   }
   // A rule over several fields, checked after every key was read.
@@ -166,21 +269,35 @@ class Schema {
   }
   // Markdown: key | default | allowed | meaning.
   std::string help(const S& defaults = S{}) const {
-    std::string t = "| " + what_ + " | default | allowed | meaning |\n|---|---|---|---|\n";
+    return "| " + what_ + " | default | allowed | meaning |\n|---|---|---|---|\n" + help_rows(defaults, "");
+  }
+  std::string help_rows(const S& defaults, const std::string& prefix) const {
+    std::string t;
     for (const Field& f : fields_)
-      t += "| " + f.name + " | " + (f.write ? f.write(defaults).dump(-1) : std::string("-")) + " | " +
-           escape_bars(f.range) + " | " + f.help + " |\n";
+      t += rows_of(f.name) ? rows_of(f.name)(defaults, prefix)
+                           : "| " + prefix + f.name + " | " + (f.write ? f.write(defaults).dump(-1) : std::string("-")) +
+                        " | " + escape_bars(f.range) + " | " + f.help + " |\n";
     return t;
   }
   const std::vector<Field>& fields() const { return fields_; }
   const std::vector<std::function<void(const S&, const std::string&)>>& checks() const { return checks_; }
   const std::string& what() const { return what_; }
+  Rows rows_of(const std::string& name) const {  // a section's rows, or empty
+    for (const auto& r : rows_)
+      if (r.first == name) return r.second;
+    return {};
+  }
 
  private:
   static std::string escape_bars(const std::string& s) {  // a Markdown cell keeps its '|'
     std::string out;
     for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
     return out;
+  }
+  template <class T>
+  static bool in_range(const Range& r, T v) {  // r's bounds rounded to T, as the value is
+    const T lo = static_cast<T>(r.lo), hi = static_cast<T>(r.hi);
+    return std::isfinite(v) && (r.lo_open ? v > lo : v >= lo) && (r.hi_open ? v < hi : v <= hi);
   }
   template <class T>
   static std::string name_of(const std::vector<std::pair<std::string, T>>& options, const T& v) {
@@ -196,6 +313,7 @@ class Schema {
   std::string what_;
   std::vector<Field> fields_;
   std::vector<std::function<void(const S&, const std::string&)>> checks_;
+  std::vector<std::pair<std::string, Rows>> rows_;
 };
 
 }  // namespace comac::settings

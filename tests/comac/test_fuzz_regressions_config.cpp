@@ -109,20 +109,20 @@ TEST(FuzzRegressions, PresetNumbersOutsideTheirFieldAreErrorsNotCasts) {
   neg_crop.push_back(240);
   neg_crop.push_back(-151);
   const Case cases[] = {
-      {"net2d", "dropout", json::Value(1e300), "key 'dropout' is 1e+300"},
-      {"net2d", "widths", big_widths, "key 'widths' holds 1e+300, expected an integer"},
-      {"net3d", "levels", json::Value(int64_t{4294967297}), "key 'levels' is 4294967297, expected 1 .. 16"},
-      {"net3d", "scale", json::Value(-1e39), "key 'scale' is -1e+39"},
-      {"net3d", "m", json::Value(0.5), "key 'm' holds 0.5, expected an integer"},
-      {"pretrain", "seed", json::Value(-1), "key 'seed' is -1"},
-      {"pretrain", "hflip", json::Value(1.5), "key 'hflip' is 1.5, expected 0 .. 1"},
-      {"pretrain", "crop", neg_crop, "key 'crop' is -151"},
+      {"net2d", "dropout", json::Value(1e300), "net2d: dropout 1e+300 outside [0, 0.99]"},
+      {"net2d", "widths", big_widths, "net2d: widths has 1e+300, expected integers in [1, 4096]"},
+      {"net3d", "levels", json::Value(int64_t{4294967297}), "net3d: levels 4294967297 outside [1, 16]"},
+      {"net3d", "scale", json::Value(-1e39), "net3d: scale -1e+39 outside"},
+      {"net3d", "m", json::Value(0.5), "expected an integer, got 0.5"},
+      {"pretrain", "seed", json::Value(-1), "pretrain: seed -1 outside"},
+      {"pretrain", "hflip", json::Value(1.5), "pretrain: hflip 1.5 outside [0, 1]"},
+      {"pretrain", "crop", neg_crop, "pretrain: crop has -151, expected integers in [1, 16384]"},
       {"pretrain", "decay_at", [] {
          json::Value a = json::Value::array();
          a.push_back(2.0);
          return a;
-       }(), "key 'decay_at' holds 2"},
-      {"", "target_frames_per_sequence", json::Value(-3), "key 'target_frames_per_sequence' is -3"},
+       }(), "pretrain: decay_at has 2, outside [0, 1]"},
+      {"", "target_frames_per_sequence", json::Value(-3), "target_frames_per_sequence -3 outside"},
   };
   for (const Case& c : cases) {
     json::Value doc = preset_with(c.section, c.key, c.value);
