@@ -13,15 +13,17 @@ namespace comac::kernels {
 namespace {
 constexpr int64_t kTile = 512;  // rows per GEMM tile: [512, K] logits stay in L1/L2
 
-void check_classes(const int32_t* cls, int64_t n, int64_t k) {
+void check_args(const int32_t* cls, int64_t n, int64_t k, float temperature) {
+  COMAC_CHECK(std::isfinite(temperature) && temperature > 0.0f, "centroid_weight: temperature ", temperature,
+              ", expected > 0");
   for (int64_t i = 0; i < n; ++i)
     COMAC_CHECK(cls[i] >= 0 && cls[i] < k, "centroid_weight: class[", i, "] = ", cls[i], " outside [0, ", k, ")");
 }
 }  // namespace
 
 void centroid_weight_forward(float* w, const float* z, const float* centroids, const int32_t* cls, int64_t n,
-                             int64_t f, int64_t k) {
-  check_classes(cls, n, k);
+                             int64_t f, int64_t k, float temperature) {
+  check_args(cls, n, k, temperature);
   const int64_t tiles = (n + kTile - 1) / kTile;
 #pragma omp parallel for num_threads(comac::threads_for(n * k * f, 1 << 16)) schedule(static)
   for (int64_t t = 0; t < tiles; ++t) {
@@ -35,22 +37,23 @@ void centroid_weight_forward(float* w, const float* z, const float* centroids, c
       float m = l[0];
       for (int64_t c = 1; c < k; ++c) m = std::max(m, l[c]);
       double s = 0.0;
-      for (int64_t c = 0; c < k; ++c) s += std::exp(static_cast<double>(l[c] - m));
-      w[r0 + i] = static_cast<float>(std::exp(static_cast<double>(l[cls[r0 + i]] - m)) / s);
+      // (x / 1.0f is exact: T = 1 gives the bits of the unscaled softmax)
+      for (int64_t c = 0; c < k; ++c) s += std::exp(static_cast<double>((l[c] - m) / temperature));
+      w[r0 + i] = static_cast<float>(std::exp(static_cast<double>((l[cls[r0 + i]] - m) / temperature)) / s);
     }
   }
 }
 
 void centroid_weight_reference(float* w, const float* z, const float* centroids, const int32_t* cls, int64_t n,
-                               int64_t f, int64_t k) {
-  check_classes(cls, n, k);
+                               int64_t f, int64_t k, float temperature) {
+  check_args(cls, n, k, temperature);
   for (int64_t i = 0; i < n; ++i) {
     double num = 0.0, den = 0.0;
     for (int64_t c = 0; c < k; ++c) {
       double dot = 0.0;
       for (int64_t j = 0; j < f; ++j) dot += static_cast<double>(z[i * f + j]) * centroids[c * f + j];
-      den += std::exp(dot);
-      if (c == cls[i]) num = std::exp(dot);
+      den += std::exp(dot / temperature);
+      if (c == cls[i]) num = std::exp(dot / temperature);
     }
     w[i] = static_cast<float>(num / den);
   }

@@ -4,6 +4,8 @@
 
 #include "autograd/tape.h"
 #include "comac/methods/comac/comac_method.h"
+#include "comac/methods/common/adapted_model.h"
+#include "comac/methods/common/modal_forward.h"
 #include "kernels/elementwise.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/test_support.h"
@@ -276,5 +278,65 @@ TEST(ComacMethod, TeacherEmaLeavesFrozenWeightsAndBuffersBitIdentical) {
     }
     EXPECT_TRUE(bad.empty()) << net << ": " << bad.size() << " frozen tensors moved, e.g. " << bad.front();
     EXPECT_FALSE(frozen_moved.empty()) << net << ": the adapted norm parameters follow the student";
+  }
+}
+
+TEST(ComacMethod, EnqueueOnRestoreAddsTheTargetFeaturesAfterTheRestoredOnes) {
+  models::SourceModel src = test::tiny_source(3);
+  Rng rng(4);
+  data::Frame f = test::random_frame(rng);
+  ComacSettings s = small_settings();
+  s.p_rs = 1.0;  // every step restores
+  ComacMethod literal(src, s, 1);
+  literal.step(f);
+  ag::tape().reset();
+  s.enqueue_on_restore = true;
+  ComacMethod both(src, s, 1);
+  both.step(f);
+  ag::tape().reset();
+  EXPECT_EQ(literal.enqueues(), 0);
+  EXPECT_EQ(both.restores(), 2);
+  EXPECT_EQ(both.enqueues(), 2);
+  // The same restore draws (same seed), then target rows on top: the queues differ, and the
+  // rows written last in each class are unit vectors (normalised student features), where the
+  // pseudo-source draws of the literal reading are not.
+  EXPECT_FALSE(test::bitwise_equal(literal.queues(1).features(), both.queues(1).features()));
+  const auto& q = both.queues(1);
+  int64_t unit_rows = 0;
+  for (int64_t k = 0; k < 11; ++k) {
+    const int64_t last = (q.heads()[k] + q.length() - 1) % q.length();
+    double n2 = 0;
+    for (int64_t j = 0; j < q.dim(); ++j) {
+      const float v = q.features()[(k * q.length() + last) * q.dim() + j];
+      n2 += v * v;
+    }
+    unit_rows += std::fabs(n2 - 1.0) < 1e-4;
+  }
+  EXPECT_GT(unit_rows, 0);
+}
+
+TEST(ComacMethod, SourceBnStatisticsPredictAsTheSourceModelInEvalMode) {
+  models::SourceModel src = test::tiny_source(3);
+  Rng rng(4);
+  data::Frame f = test::random_frame(rng);
+  models::SourceModel eval_ref = frozen_clone(src, /*eval_norm=*/true);
+  models::SourceModel frame_ref = frozen_clone(src, /*eval_norm=*/false);
+  const FrameResult want = predict_frame(eval_ref, f), frame = predict_frame(frame_ref, f);
+  ag::tape().reset();
+  ComacSettings s = small_settings();
+  s.bn_teacher = BnStats::Source;
+  ComacMethod m(src, s, 1);
+  const FrameResult got = m.predict(f);
+  ag::tape().reset();
+  EXPECT_TRUE(test::bitwise_equal(got.prob3d, want.prob3d));
+  EXPECT_TRUE(test::bitwise_equal(got.prob2d, want.prob2d));
+  EXPECT_FALSE(test::bitwise_equal(got.prob3d, frame.prob3d));  // the frame's statistics differ
+  // Adapting still works with frozen statistics in both networks.
+  s.bn_student = BnStats::Source;
+  ComacMethod both(src, s, 1);
+  for (int i = 0; i < 2; ++i) {
+    const FrameResult r = both.step(f);
+    ag::tape().reset();
+    EXPECT_TRUE(finite(r.prob3d) && finite(r.prob2d));
   }
 }

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <cmath>
 
 #include "kernels/comac/centroid_weight.h"
@@ -41,6 +43,31 @@ TEST(CentroidWeight, MatchesReferenceAndHandCase) {
     }
   int32_t bad[1] = {11};
   EXPECT_THROW(centroid_weight_forward(w, z, mu, bad, 1, 2, 2), Error);
+}
+
+TEST(CentroidWeight, TemperatureScalesTheSimilarities) {
+  // Hand case at T = 0.5: w = e^2 / (e^2 + 1); T must be finite and > 0.
+  float z[2] = {1, 0}, mu[4] = {1, 0, 0, 1}, w[1];
+  int32_t c0[1] = {0};
+  centroid_weight_forward(w, z, mu, c0, 1, 2, 2, 0.5f);
+  EXPECT_NEAR(w[0], std::exp(2.0) / (std::exp(2.0) + 1.0), 1e-6);
+  for (float t : {0.0f, -1.0f, std::nanf("")}) EXPECT_THROW(centroid_weight_forward(w, z, mu, c0, 1, 2, 2, t), Error);
+  Rng rng(4);
+  const int64_t n = 700, f = 16;
+  Tensor zz = unit_rows(n, f, rng), cc = unit_rows(11, f, rng);
+  IntTensor cls = IntTensor::empty({n});
+  for (int64_t i = 0; i < n; ++i) cls[i] = static_cast<int32_t>(rng.below(11));
+  for (float t : {0.05f, 0.3f, 2.0f}) {
+    Tensor a = Tensor::empty({n}), b = Tensor::empty({n});
+    centroid_weight_forward(a.data(), zz.data(), cc.data(), cls.data(), n, f, 11, t);
+    centroid_weight_reference(b.data(), zz.data(), cc.data(), cls.data(), n, f, 11, t);
+    ASSERT_LE(test::max_scaled_error(a, b, 1e-6, 1e-4), 1.0) << t;
+  }
+  // T = 1 is the unscaled kernel, bit for bit.
+  Tensor one = Tensor::empty({n}), plain = Tensor::empty({n});
+  centroid_weight_forward(one.data(), zz.data(), cc.data(), cls.data(), n, f, 11, 1.0f);
+  centroid_weight_forward(plain.data(), zz.data(), cc.data(), cls.data(), n, f, 11);
+  EXPECT_EQ(std::memcmp(one.data(), plain.data(), sizeof(float) * n), 0);
 }
 
 TEST(ConfidentSelect, MatchesReferenceWithTiesAndThresholds) {

@@ -44,6 +44,10 @@ ComacMethod::ComacMethod(const models::SourceModel& source, const ComacSettings&
   // BN on the current frame's statistics in every forward (paper: batch 1), dropout off: the
   // kit's student and teacher; the student's 2D dropout is an option.
   ts_.student.model.net2d->set_training(s_.student_dropout);
+  // The source's running statistics instead (a reading to measure): frozen buffers, which the
+  // EMA leaves alone, so the teacher keeps the source's too.
+  if (s_.bn_teacher == BnStats::Source) set_norm_mode(ts_.teacher, ag::NormMode::Eval);
+  if (s_.bn_student == BnStats::Source) set_norm_mode(ts_.student.model, ag::NormMode::Eval);
   ts_.student.opt.set_clip_grad_norm(s_.clip_grad_norm);
   fw_[k2D].views.resize(s_.resize.size());
   fw_[k3D].views.resize(s_.rotate.size());
@@ -76,17 +80,19 @@ ComacMethod::ComacMethod(const models::SourceModel& source, const ComacSettings&
   }
 }
 
-// eq. 5-7 and the weight of eq. 8, for one modality. z: raw features (normalised here),
+// eq. 5-7 and the weight of eq. 8, for one modality. z: raw features (normalised here unless
+// normalize_raw_feature is off),
 // z_aug: the mean of the views' normalised features.
 void ComacMethod::impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug) {
   const Modality& md = mod_[m];
   const int64_t n = t.p.size(0);
   IntTensor k = eval::argmax_rows(t.p), k_aug = eval::argmax_rows(t.p_aug);
-  Tensor zn = normalized(z), za = z_aug;
+  Tensor zn = s_.normalize_raw_feature ? normalized(z) : z, za = z_aug;
   if (s_.renorm_aug_feature) za = normalized(z_aug);
   Tensor w = Tensor::empty({n}), wa = Tensor::empty({n});
-  kernels::centroid_weight_forward(w.data(), zn.data(), md.centroids.data(), k.data(), n, md.F, K_);
-  kernels::centroid_weight_forward(wa.data(), za.data(), md.centroids.data(), k_aug.data(), n, md.F, K_);
+  const float temp = static_cast<float>(s_.impa_temperature);
+  kernels::centroid_weight_forward(w.data(), zn.data(), md.centroids.data(), k.data(), n, md.F, K_, temp);
+  kernels::centroid_weight_forward(wa.data(), za.data(), md.centroids.data(), k_aug.data(), n, md.F, K_, temp);
   t.p_hat = Tensor::empty({n, K_});
   t.w_hat = Tensor::empty({n});
   const kernels::ImpaMode mode = s_.raw_only  ? kernels::ImpaMode::RawOnly
@@ -142,10 +148,12 @@ ComacMethod::TeacherOut ComacMethod::teacher_out(int m, const data::Frame& f) {
 void ComacMethod::update_queues(int m, const Tensor& anchors, const IntTensor& counts, bool restore) {
   Modality& md = mod_[m];
   if (restore) {
-    // eq. 13, restoring branch: N_enq pseudo-source features per class; no target enqueued.
+    // eq. 13, restoring branch: N_enq pseudo-source features per class; read literally, no
+    // target enqueued (enqueue_on_restore: the target's confident features follow them).
     for (int64_t k = 0; k < K_; ++k) md.queues.restore(k, md.bank.select(k), s_.n_enq, rng_);
     restores_++;
-  } else {
+  }
+  if (!restore || s_.enqueue_on_restore) {
     // eq. 12: the confident target features of each class, most confident first.
     int64_t row = 0;
     for (int64_t k = 0; k < K_; ++k) {

@@ -56,6 +56,16 @@ const settings::Schema<ComacSettings>& ComacSettings::schema() {
                               {{"teacher", ComacPredict::Teacher}, {"student", ComacPredict::Student},
                                {"impa", ComacPredict::Impa}, {"xmpf", ComacPredict::Xmpf}},
                               "the prediction scored (1.11.10)")
+        .number<double>("impa_temperature", COMAC_FIELD(impa_temperature), positive(),
+                        "temperature T of eq. 5-6's centroid softmax (the paper: none, T = 1)")
+        .boolean("normalize_raw_feature", COMAC_FIELD(normalize_raw_feature),
+                 "L2-normalise the raw feature z before eq. 5, as the views' features are")
+        .boolean("enqueue_on_restore", COMAC_FIELD(enqueue_on_restore),
+                 "a restore step (eq. 13) also enqueues the confident target features")
+        .choice<BnStats>("bn_teacher", COMAC_FIELD(bn_teacher), {{"frame", BnStats::Frame}, {"source", BnStats::Source}},
+                         "the teacher's BN statistics: the frame's own (paper) or the source's running ones")
+        .choice<BnStats>("bn_student", COMAC_FIELD(bn_student), {{"frame", BnStats::Frame}, {"source", BnStats::Source}},
+                         "the student's BN statistics: the frame's own (paper) or the source's running ones")
         .choice<JobMode>("teachers", COMAC_FIELD(teachers),
                          {{"auto", JobMode::Auto}, {"on", JobMode::On}, {"off", JobMode::Off}},
                          "teacher forwards side by side on the threads, in turn, or chosen by timing (same bits)")

@@ -13,6 +13,9 @@ namespace comac::methods {
 
 // 1.11.10: which prediction of a frame is scored (made before its update).
 enum class ComacPredict { Teacher, Student, Impa, Xmpf };
+// Which statistics a network's BN layers normalise with: the frame's own (the paper: batch 1)
+// or the source model's running ones (frozen).
+enum class BnStats { Frame, Source };
 
 struct ComacSettings {
   // Views (implementation details): four resizes, five z-rotations.
@@ -38,6 +41,11 @@ struct ComacSettings {
   bool renorm_centroids = false;
   bool renorm_source_samples = false;
   ComacPredict predict = ComacPredict::Teacher;  // "teacher" | "student" | "impa" | "xmpf"
+  // Readings the paper leaves open (issue 16); the defaults are the paper's as printed.
+  double impa_temperature = 1.0;     // eq. 5-6 print no temperature
+  bool normalize_raw_feature = true;  // z is L2-normalised before eq. 5 (as the views' are)
+  bool enqueue_on_restore = false;    // eq. 13 read literally: a restore step enqueues no target
+  BnStats bn_teacher = BnStats::Frame, bn_student = BnStats::Frame;
   // Execution (not the method): the teacher forwards (3D side, 2D raw, each 2D view) as jobs
   // over the threads, one thread each (on), in turn over every thread (off), or chosen from
   // the first frames' timings (auto). The same bits either way.

@@ -33,6 +33,11 @@ void prepare_frozen(models::SourceModel& m, bool eval_norm) {
   }
 }
 
+void set_norm_mode(models::SourceModel& m, ag::NormMode mode) {
+  m.net2d->set_norm_mode(mode);
+  m.net3d->set_norm_mode(mode);
+}
+
 EmaPairs::EmaPairs(const models::SourceModel& teacher, const models::SourceModel& student) {
   pair(*teacher.net2d, *student.net2d, "net2d");
   pair(*teacher.net3d, *student.net3d, "net3d");

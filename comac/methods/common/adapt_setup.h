@@ -24,6 +24,9 @@ void prepare_adapted(models::SourceModel& m, ag::ParamGroup group);
 // Both networks: BN on batch statistics (or running ones with `eval_norm`), no dropout, no
 // parameter takes a gradient.
 void prepare_frozen(models::SourceModel& m, bool eval_norm = false);
+// Both networks' norm layers to `mode` (a method that normalises with the source's running
+// statistics: NormMode::Eval).
+void set_norm_mode(models::SourceModel& m, ag::NormMode mode);
 
 // teacher <- lambda * teacher + (1 - lambda) * student over the parameters that take
 // gradients in the student, paired by name once at construction (a name or shape that differs
