@@ -15,14 +15,14 @@ BatchNorm::BatchNorm(int64_t channels, float eps_, float momentum_) : eps(eps_),
   register_buffer("running_var", &running_var);
 }
 
-Var BatchNorm::forward(const Var& x) {
-  return batch_norm(x, gamma.var(), beta.var(), running_mean, running_var,
-                    {.mode = norm_mode(), .momentum = momentum, .eps = eps});
+BatchNormArgs BatchNorm::args() const {
+  return {.mode = norm_mode(), .momentum = norm_mode() == NormMode::Mix ? mix_momentum() : momentum, .eps = eps};
 }
 
+Var BatchNorm::forward(const Var& x) { return batch_norm(x, gamma.var(), beta.var(), running_mean, running_var, args()); }
+
 Var BatchNorm::forward_relu(const Var& x, const Var& residual) {
-  return batch_norm_relu(x, gamma.var(), beta.var(), running_mean, running_var,
-                         {.mode = norm_mode(), .momentum = momentum, .eps = eps}, residual);
+  return batch_norm_relu(x, gamma.var(), beta.var(), running_mean, running_var, args(), residual);
 }
 
 }  // namespace comac::ag

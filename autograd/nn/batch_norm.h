@@ -12,6 +12,8 @@ class BatchNorm : public Module {
   Var forward(const Var& x);
   // relu(forward(x) + residual) as one fused op (autograd/ops/bn_relu.h); residual optional.
   Var forward_relu(const Var& x, const Var& residual = Var());
+  // The op arguments of the module's mode (under Mix, its mix momentum).
+  BatchNormArgs args() const;
   Parameter gamma, beta;
   Tensor running_mean, running_var;
   float eps, momentum;

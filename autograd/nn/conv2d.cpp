@@ -37,14 +37,14 @@ Var Conv2d::forward_concat(const Var& a, const Var& b) {
 }
 Var Conv2d::forward_bn_relu_input(BatchNorm& bn, const Var& x, const Var& skip) {
   return conv2d_bn_relu_input(skip, x, bn.gamma.var(), bn.beta.var(), bn.running_mean, bn.running_var,
-                              {.mode = bn.norm_mode(), .momentum = bn.momentum, .eps = bn.eps}, weight.var(),
+                              bn.args(), weight.var(),
                               bias.defined() ? bias.var() : Var(), stride, pad);
 }
 
 Var Conv2d::forward_bn_relu_input_at(BatchNorm& bn, const Var& x, const Var& skip, const IntTensor& pixels) {
   COMAC_CHECK(stride == 1, "Conv2d::forward_bn_relu_input_at: stride ", stride, ", only stride 1 reads out at pixels");
   return conv2d_bn_relu_input_at(skip, x, bn.gamma.var(), bn.beta.var(), bn.running_mean, bn.running_var,
-                                 {.mode = bn.norm_mode(), .momentum = bn.momentum, .eps = bn.eps}, weight.var(),
+                                 bn.args(), weight.var(),
                                  bias.defined() ? bias.var() : Var(), pixels, pad);
 }
 

@@ -71,9 +71,12 @@ int64_t Module::num_parameters() const {
   return n;
 }
 
-void Module::set_norm_mode(NormMode mode) {
+void Module::set_norm_mode(NormMode mode, float mix_momentum) {
+  COMAC_CHECK(mode != NormMode::Mix || (mix_momentum > 0.0f && mix_momentum <= 1.0f),
+              "set_norm_mode: Mix needs a momentum in (0, 1], got ", mix_momentum);
   norm_mode_ = mode;
-  for (auto& c : children_) c.second->set_norm_mode(mode);
+  mix_momentum_ = mix_momentum;
+  for (auto& c : children_) c.second->set_norm_mode(mode, mix_momentum);
 }
 
 void Module::set_training(bool on) {

@@ -35,8 +35,13 @@ class Parameter {
 };
 
 // Norm layers: Train = batch statistics, running statistics updated; Eval = running
-// statistics; BatchStats = batch statistics, running statistics left untouched (test time).
-enum class NormMode { Train, Eval, BatchStats };
+// statistics; BatchStats = batch statistics, running statistics left untouched (test time);
+// Mix = the batch's statistics folded into the running ones first (with the mode's own
+// momentum, set_norm_mode), then the running ones, constants for the gradient: a running mix
+// of source and target statistics, as robust-BN test-time methods do.
+enum class NormMode { Train, Eval, BatchStats, Mix };
+// Whether the layer normalises with the batch's own statistics (and differentiates them).
+inline bool normalises_with_batch(NormMode m) { return m == NormMode::Train || m == NormMode::BatchStats; }
 
 class Module {
  public:
@@ -62,8 +67,10 @@ class Module {
   const std::vector<Tensor*>& buffer_list() const;
   int64_t num_parameters() const;
 
-  void set_norm_mode(NormMode mode);
+  // mix_momentum: the batch's weight in the running statistics under NormMode::Mix, in (0, 1].
+  void set_norm_mode(NormMode mode, float mix_momentum = 0.0f);
   NormMode norm_mode() const { return norm_mode_; }
+  float mix_momentum() const { return mix_momentum_; }
   // Training mode switches dropout on.
   void set_training(bool on);
   bool training() const { return training_; }
@@ -86,6 +93,7 @@ class Module {
   std::vector<std::pair<std::string, Tensor*>> buffers_;
   std::vector<std::pair<std::string, Module*>> children_;
   NormMode norm_mode_ = NormMode::Train;
+  float mix_momentum_ = 0.0f;
   bool training_ = true;
   mutable std::vector<Parameter*> param_cache_;
   mutable std::vector<Tensor*> buffer_cache_;

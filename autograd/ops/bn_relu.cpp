@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "autograd/tape.h"
+#include "autograd/ops/norm_stats.h"
 #include "kernels/bn_relu.h"
 
 namespace comac::ag {
@@ -21,7 +22,7 @@ Var batch_norm_relu(const Var& x, const Var& gamma, const Var& beta, Tensor& run
   if (residual.defined()) check_shape(residual.value(), x.shape(), "batch_norm_relu residual");
   check_shape(running_mean, {C}, "batch_norm_relu running_mean");
   check_shape(running_var, {C}, "batch_norm_relu running_var");
-  const bool batch_stats = args.mode != NormMode::Eval;
+  const bool batch_stats = normalises_with_batch(args.mode);
   const float* g = gamma.defined() ? gamma.value().data() : nullptr;
   const float* b = beta.defined() ? beta.value().data() : nullptr;
   const float* r = residual.defined() ? residual.value().data() : nullptr;
@@ -35,6 +36,9 @@ Var batch_norm_relu(const Var& x, const Var& gamma, const Var& beta, Tensor& run
       k::batch_norm_update_running(running_mean.data(), running_var.data(), mean.data(), var.data(), C, d.count(),
                                    args.momentum);
   } else {
+    if (args.mode == NormMode::Mix)
+      fold_batch_into_running(running_mean, running_var, args, d, x.shape(), "batch_norm_relu",
+                              [&](float* m, float* v) { k::bn_relu_stats(m, v, x.value().data(), d); });
     mean.copy_from(running_mean);
     for (int64_t c = 0; c < C; ++c) invstd[c] = 1.0f / std::sqrt(running_var[c] + args.eps);
     k::bn_relu_apply(y.data(), x.value().data(), r, mean.data(), invstd.data(), g, b, d);

@@ -43,7 +43,7 @@ BnInput bn_input(const char* where, const Var& skip, const Var& x, const Var& ga
   check_shape(running_mean, {C}, "conv2d_bn_relu_input running_mean");
   check_shape(running_var, {C}, "conv2d_bn_relu_input running_var");
   b.d = k::BnDims{.outer = x.size(0), .channels = C, .inner = x.size(2) * x.size(3)};
-  b.batch_stats = args.mode != NormMode::Eval;
+  b.batch_stats = normalises_with_batch(args.mode);
   b.mean = Tensor::empty({C}), b.invstd = Tensor::empty({C}), b.scale = Tensor::empty({C}), b.shift = Tensor::empty({C});
   norm_mean_invstd(b.mean, b.invstd, running_mean, running_var, args, b.d, x.shape(), where,
                    [&](float* m, float* v) { k::bn_relu_stats(m, v, x.value().data(), b.d); });

@@ -20,7 +20,7 @@ Var batch_norm(const Var& x, const Var& gamma, const Var& beta, Tensor& running_
   if (beta.defined()) check_shape(beta.value(), {C}, "batch_norm beta");
   check_shape(running_mean, {C}, "batch_norm running_mean");
   check_shape(running_var, {C}, "batch_norm running_var");
-  const bool batch_stats = args.mode != NormMode::Eval;
+  const bool batch_stats = normalises_with_batch(args.mode);
   Tensor mean = Tensor::empty({C}), invstd = Tensor::empty({C});
   norm_mean_invstd(mean, invstd, running_mean, running_var, args, d, x.shape(), "batch_norm",
                    [&](float* m, float* v) { k::batch_norm_stats(m, v, x.value().data(), d); });

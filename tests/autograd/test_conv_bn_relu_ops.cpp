@@ -92,6 +92,33 @@ TEST(Conv2dBnReluInput, MatchesUnfusedConvOfBatchNormRelu) {
     }
 }
 
+TEST(Conv2dBnReluInput, MixIsEvalWithTheFoldedStatistics) {
+  // The conv's BN + ReLU input under Mix: the values and gradients of Eval on the running
+  // statistics that Mix leaves behind (its gradient treats them as constants).
+  Rng rng(23);
+  Tensor xt = test::random_tensor({1, 8, 9, 11}, rng, -2, 2), seed = test::random_tensor({1, 6, 9, 11}, rng);
+  Rng init(24);
+  Conv2d conv(8, 6, 3, 1, 1, true, init);
+  BatchNorm mix(8), eval(8);
+  mix.set_norm_mode(NormMode::Mix, 0.3f);
+  Var x1(xt.clone(), true);
+  Var y1 = conv.forward_bn_relu_input(mix, x1, Var());
+  tape().backward(y1, seed);
+  Tensor gw1 = conv.weight.grad().clone();
+  conv.zero_grad();
+  eval.running_mean.copy_from(mix.running_mean);  // what Mix folded in
+  eval.running_var.copy_from(mix.running_var);
+  EXPECT_FALSE(test::bitwise_equal(mix.running_mean, BatchNorm(8).running_mean));
+  eval.set_norm_mode(NormMode::Eval);
+  Var x2(xt.clone(), true);
+  Var y2 = conv.forward_bn_relu_input(eval, x2, Var());
+  tape().backward(y2, seed);
+  EXPECT_LE(test::max_scaled_error(y1.value(), y2.value(), 1e-5, 1e-5), 1.0);
+  EXPECT_LE(test::max_scaled_error(x1.grad(), x2.grad(), 1e-5, 1e-4), 1.0);
+  EXPECT_LE(test::max_scaled_error(gw1, conv.weight.grad(), 1e-4, 1e-4), 1.0);
+  tape().reset();
+}
+
 // The pixel read-out: finite differences through the conv and the batch norm (whose batch
 // statistics are still over the whole map, so every x has a gradient).
 TEST(Gradcheck, Conv2dBnReluInputAtPixels) {

@@ -340,3 +340,32 @@ TEST(ComacMethod, SourceBnStatisticsPredictAsTheSourceModelInEvalMode) {
     EXPECT_TRUE(finite(r.prob3d) && finite(r.prob2d));
   }
 }
+
+TEST(ComacMethod, MixedStudentStatisticsMoveAndTheTeacherCanTakeThem) {
+  models::SourceModel src = test::tiny_source(3);
+  Rng rng(4);
+  data::Frame f = test::random_frame(rng), g = test::random_frame(rng);
+  ComacSettings s = small_settings();
+  s.bn_student = BnStats::Mix;
+  s.bn_momentum = 0.1;
+  s.bn_teacher = BnStats::Student;
+  ComacMethod m(src, s, 1);
+  const Tensor source_mean = src.net3d->buffer_list()[0]->clone();
+  m.step(f);
+  ag::tape().reset();
+  // The student's forward folded the frame into its running statistics; the teacher took the
+  // student's before its forwards (the source's then), and takes the moved ones on the next frame.
+  const auto& student = m.student().net3d->buffer_list();
+  const auto& teacher = m.teacher().net3d->buffer_list();
+  EXPECT_FALSE(test::bitwise_equal(*student[0], source_mean));
+  EXPECT_TRUE(test::bitwise_equal(*teacher[0], source_mean));
+  m.step(g);
+  ag::tape().reset();
+  EXPECT_FALSE(test::bitwise_equal(*teacher[0], source_mean));
+  // With the student's statistics frozen (source), nothing moves.
+  s.bn_student = BnStats::Source;
+  ComacMethod frozen(src, s, 1);
+  frozen.step(f);
+  ag::tape().reset();
+  EXPECT_TRUE(test::bitwise_equal(*frozen.student().net3d->buffer_list()[0], source_mean));
+}

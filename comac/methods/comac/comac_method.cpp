@@ -46,8 +46,12 @@ ComacMethod::ComacMethod(const models::SourceModel& source, const ComacSettings&
   ts_.student.model.net2d->set_training(s_.student_dropout);
   // The source's running statistics instead (a reading to measure): frozen buffers, which the
   // EMA leaves alone, so the teacher keeps the source's too.
-  if (s_.bn_teacher == BnStats::Source) set_norm_mode(ts_.teacher, ag::NormMode::Eval);
+  // bn_teacher student: Eval on a copy of the student's running statistics, made before every
+  // frame's teacher forwards (which run side by side, so none of them may fold statistics).
+  if (s_.bn_teacher != BnStats::Frame) set_norm_mode(ts_.teacher, ag::NormMode::Eval);
   if (s_.bn_student == BnStats::Source) set_norm_mode(ts_.student.model, ag::NormMode::Eval);
+  if (s_.bn_student == BnStats::Mix)
+    set_norm_mode(ts_.student.model, ag::NormMode::Mix, static_cast<float>(s_.bn_momentum));
   ts_.student.opt.set_clip_grad_norm(s_.clip_grad_norm);
   fw_[k2D].views.resize(s_.resize.size());
   fw_[k3D].views.resize(s_.rotate.size());
@@ -177,6 +181,7 @@ FrameResult ComacMethod::predict(const data::Frame& f) { return predict_frame(ts
 // side, started first as the longest chain; then the 2D raw forward and the views by
 // decreasing size. The views are summed in their order afterwards: the same bits either way.
 void ComacMethod::teachers(const data::Frame& f, TeacherOut* t) {
+  if (s_.bn_teacher == BnStats::Student) copy_buffers(ts_.student.model, ts_.teacher);
   const int jobs = 1 + (f.image.defined() ? 1 + views_.count(k2D) : 0);
   jobs_.run(jobs, [&](int j, StageTimer& timer) { teacher_job(j, f, timer); }, timer_);
   StageTimer::Scope sc(timer_, "iMPA + xMPF");

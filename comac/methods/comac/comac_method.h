@@ -34,6 +34,8 @@ class ComacMethod : public Method {
   const Tensor& centroids(int modality) const { return mod_[modality].centroids; }
   int64_t restores() const { return restores_; }
   int64_t enqueues() const { return enqueues_; }
+  const models::SourceModel& student() const { return ts_.student.model; }
+  const models::SourceModel& teacher() const { return ts_.teacher; }
 
  private:
   // Per modality: the queues, the pseudo-source bank Z_src (eq. 2), the current centroids.

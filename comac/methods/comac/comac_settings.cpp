@@ -62,10 +62,16 @@ const settings::Schema<ComacSettings>& ComacSettings::schema() {
                  "L2-normalise the raw feature z before eq. 5, as the views' features are")
         .boolean("enqueue_on_restore", COMAC_FIELD(enqueue_on_restore),
                  "a restore step (eq. 13) also enqueues the confident target features")
-        .choice<BnStats>("bn_teacher", COMAC_FIELD(bn_teacher), {{"frame", BnStats::Frame}, {"source", BnStats::Source}},
-                         "the teacher's BN statistics: the frame's own (paper) or the source's running ones")
-        .choice<BnStats>("bn_student", COMAC_FIELD(bn_student), {{"frame", BnStats::Frame}, {"source", BnStats::Source}},
-                         "the student's BN statistics: the frame's own (paper) or the source's running ones")
+        .choice<BnStats>("bn_teacher", COMAC_FIELD(bn_teacher),
+                         {{"frame", BnStats::Frame}, {"source", BnStats::Source}, {"student", BnStats::Student}},
+                         "the teacher's BN statistics: the frame's own (paper), the source's running ones, or the "
+                         "student's running ones (with bn_student mix)")
+        .choice<BnStats>("bn_student", COMAC_FIELD(bn_student),
+                         {{"frame", BnStats::Frame}, {"source", BnStats::Source}, {"mix", BnStats::Mix}},
+                         "the student's BN statistics: the frame's own (paper), the source's running ones, or a "
+                         "running mix of both (robust BN)")
+        .number<double>("bn_momentum", COMAC_FIELD(bn_momentum), {0, 1, true, false},
+                        "the frame's weight in the running mix (bn_student mix)")
         .choice<JobMode>("teachers", COMAC_FIELD(teachers),
                          {{"auto", JobMode::Auto}, {"on", JobMode::On}, {"off", JobMode::Off}},
                          "teacher forwards side by side on the threads, in turn, or chosen by timing (same bits)")

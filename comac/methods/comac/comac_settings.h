@@ -13,9 +13,10 @@ namespace comac::methods {
 
 // 1.11.10: which prediction of a frame is scored (made before its update).
 enum class ComacPredict { Teacher, Student, Impa, Xmpf };
-// Which statistics a network's BN layers normalise with: the frame's own (the paper: batch 1)
-// or the source model's running ones (frozen).
-enum class BnStats { Frame, Source };
+// Which statistics a network's BN layers normalise with: the frame's own (the paper: batch 1),
+// the source model's running ones (frozen), a running mix of the source's and the frames'
+// (robust BN: NormMode::Mix, the student only), or the student's running ones (the teacher).
+enum class BnStats { Frame, Source, Mix, Student };
 
 struct ComacSettings {
   // Views (implementation details): four resizes, five z-rotations.
@@ -45,7 +46,9 @@ struct ComacSettings {
   double impa_temperature = 1.0;     // eq. 5-6 print no temperature
   bool normalize_raw_feature = true;  // z is L2-normalised before eq. 5 (as the views' are)
   bool enqueue_on_restore = false;    // eq. 13 read literally: a restore step enqueues no target
-  BnStats bn_teacher = BnStats::Frame, bn_student = BnStats::Frame;
+  BnStats bn_teacher = BnStats::Frame;  // frame | source | student
+  BnStats bn_student = BnStats::Frame;  // frame | source | mix
+  double bn_momentum = 0.05;            // the frame's weight under bn_student = mix
   // Execution (not the method): the teacher forwards (3D side, 2D raw, each 2D view) as jobs
   // over the threads, one thread each (on), in turn over every thread (off), or chosen from
   // the first frames' timings (auto). The same bits either way.

@@ -33,9 +33,20 @@ void prepare_frozen(models::SourceModel& m, bool eval_norm) {
   }
 }
 
-void set_norm_mode(models::SourceModel& m, ag::NormMode mode) {
-  m.net2d->set_norm_mode(mode);
-  m.net3d->set_norm_mode(mode);
+void set_norm_mode(models::SourceModel& m, ag::NormMode mode, float mix_momentum) {
+  m.net2d->set_norm_mode(mode, mix_momentum);
+  m.net3d->set_norm_mode(mode, mix_momentum);
+}
+
+void copy_buffers(const models::SourceModel& from, models::SourceModel& to) {
+  const ag::Module* src[2] = {from.net2d.get(), from.net3d.get()};
+  const ag::Module* dst[2] = {to.net2d.get(), to.net3d.get()};
+  for (int n = 0; n < 2; ++n) {
+    const auto& a = src[n]->buffer_list();
+    const auto& b = dst[n]->buffer_list();
+    COMAC_CHECK(a.size() == b.size(), "copy_buffers: ", a.size(), " buffers into ", b.size());
+    for (size_t i = 0; i < a.size(); ++i) b[i]->copy_from(*a[i]);
+  }
 }
 
 EmaPairs::EmaPairs(const models::SourceModel& teacher, const models::SourceModel& student) {

@@ -26,7 +26,9 @@ void prepare_adapted(models::SourceModel& m, ag::ParamGroup group);
 void prepare_frozen(models::SourceModel& m, bool eval_norm = false);
 // Both networks' norm layers to `mode` (a method that normalises with the source's running
 // statistics: NormMode::Eval).
-void set_norm_mode(models::SourceModel& m, ag::NormMode mode);
+void set_norm_mode(models::SourceModel& m, ag::NormMode mode, float mix_momentum = 0.0f);
+// to <- from for every buffer (BN running statistics) of both networks; same architecture.
+void copy_buffers(const models::SourceModel& from, models::SourceModel& to);
 
 // teacher <- lambda * teacher + (1 - lambda) * student over the parameters that take
 // gradients in the student, paired by name once at construction (a name or shape that differs
