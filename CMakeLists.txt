@@ -88,19 +88,27 @@ if(COMAC_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# ---- install as a CMake package: find_package(comac) -> comac::comac --------
+# ---- install as a CMake package: find_package(comac [COMPONENTS core sim lame]) ----
+# One export set per part, so that the package config loads comac::sim only where Embree is
+# found and comac::lame only where CHOLMOD is (cmake/comacConfig.cmake.in).
 include(CMakePackageConfigHelpers)
-install(TARGETS comac_tensor comac_kernels comac_sparse_conv comac_autograd comac_lib
-        EXPORT comacTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(comac_export_Core comac_tensor comac_kernels comac_sparse_conv comac_autograd comac_core)
+set(comac_export_Sim comac_sim)
+set(comac_export_Lame comac_lame)
+set(comac_export_All comac_tool comac_lib)
+foreach(part Core Sim Lame All)
+  install(TARGETS ${comac_export_${part}}
+          EXPORT comac${part}Targets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(EXPORT comac${part}Targets NAMESPACE comac:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comac)
+endforeach()
 install(TARGETS comac_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 foreach(layer tensor kernels sparse_conv autograd comac)
   install(DIRECTORY ${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/comac/${layer}
           FILES_MATCHING PATTERN "*.h")
 endforeach()
-install(EXPORT comacTargets NAMESPACE comac:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comac)
 configure_package_config_file(cmake/comacConfig.cmake.in ${CMAKE_BINARY_DIR}/comacConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/comac)
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/comacConfigVersion.cmake COMPATIBILITY SameMajorVersion)

@@ -1,8 +1,13 @@
-# comac_add_layer(target DEPS ... [EXCLUDE regex]): one static library per top-level folder,
-# built from every .cpp in it (recursively), so adding a file needs no CMake edit.
+# comac_add_layer(target DEPS ... [DIR subfolder] [EXCLUDE regex]): one static library per
+# top-level folder (or per DIR under it), built from every .cpp in it (recursively), so adding
+# a file needs no CMake edit.
 function(comac_add_layer target)
-  cmake_parse_arguments(ARG "" "EXCLUDE" "DEPS" ${ARGN})
-  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  cmake_parse_arguments(ARG "" "EXCLUDE;DIR" "DEPS" ${ARGN})
+  set(dir ${CMAKE_CURRENT_SOURCE_DIR})
+  if(ARG_DIR)
+    set(dir ${dir}/${ARG_DIR})
+  endif()
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
   if(ARG_EXCLUDE)
     list(FILTER srcs EXCLUDE REGEX "${ARG_EXCLUDE}")
   endif()

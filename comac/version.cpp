@@ -1,6 +1,6 @@
 #include "comac/version.h"
 
-#include "comac/data/sim/scene.h"
+#include "comac/data/simulator_hook.h"
 #include "tensor/threads.h"
 
 namespace comac {
@@ -17,7 +17,7 @@ json::Value build_json() {
   b["version"] = version();
   b["arch"] = build_arch();
   b["simd"] = build_simd();
-  b["embree_isa"] = data::sim::embree_isa();
+  b["embree_isa"] = data::simulator_embree_isa();
   b["threads"] = static_cast<int64_t>(num_threads());
   return b;
 }

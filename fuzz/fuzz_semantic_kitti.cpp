@@ -29,9 +29,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     Tensor scan = kitti::parse_velodyne(data, bin_len, "fuzz.bin");
     std::vector<uint32_t> raw = kitti::parse_labels(label, label_len, scan.size(0), "fuzz.label");
     // A KITTI-like camera (P2 and Tr of sequence 00, rounded) on a small image.
-    kitti::Calib calib;
+    Calib calib;
     calib.P2 = {718.9, 0, 607.2, 45.4, 0, 718.9, 185.2, -0.1, 0, 0, 1, 0.004};
-    calib.velo_to_cam = kitti::mat44_from_34({0, -1, 0, 0, 0, 0, -1, -0.08, 1, 0, 0, -0.27});
+    calib.velo_to_cam = mat44_from_34({0, -1, 0, 0, 0, 0, -1, -0.08, 1, 0, 0, -0.27});
     Frame frame;
     kitti::fill_points_in_view(frame, scan, &raw, calib.projection(), 376, 1241, s2s_classes(), "fuzz.bin");
     kitti::fill_points_in_view(frame, scan, nullptr, calib.projection(), 16, 40, s2s_classes(), "fuzz.bin");

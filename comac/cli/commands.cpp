@@ -4,6 +4,7 @@
 #include <cstring>
 #include <exception>
 
+#include "comac/register_all.h"
 #include "comac/version.h"
 #include "tensor/error.h"
 #include "tensor/threads.h"
@@ -50,6 +51,7 @@ void print_help() {
 
 int run_main(int argc, char** argv) {
   try {
+    register_all();  // the tool links every library
     if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
         !std::strcmp(argv[1], "help")) {
       print_help();

@@ -3,14 +3,14 @@
 #include <algorithm>
 
 #include "comac/data/kitti/semantic_kitti.h"
-#include "comac/data/sim/simulator.h"
+#include "comac/data/simulator_hook.h"
 #include "tensor/error.h"
 
 namespace comac::data {
 
 // One sequence's frames: simulated or read from a SemanticKITTI folder.
 struct Stream::Source {
-  std::unique_ptr<sim::SequenceSimulator> sim;
+  std::unique_ptr<SimulatedSequence> sim;
   std::unique_ptr<kitti::SemanticKittiSequence> disk;
   int64_t frames = 0;
   void load(int64_t i, Frame& out) {
@@ -19,7 +19,7 @@ struct Stream::Source {
     else
       disk->load(i, out);
   }
-  const kitti::Calib& calib() const { return sim ? sim->calib() : disk->calib(); }
+  const Calib& calib() const { return sim ? sim->calib() : disk->calib(); }
 };
 
 Stream::Stream(StreamConfig config, const StreamOptions& o) : config_(std::move(config)) {
@@ -59,7 +59,7 @@ void Stream::open(size_t i) {
   const SequenceSpec& s = config_.sequences[i];
   source_ = std::make_unique<Source>();
   if (s.path.empty()) {
-    source_->sim = std::make_unique<sim::SequenceSimulator>(s, config_.width, config_.height, *classes_);
+    source_->sim = make_simulated_sequence(s, config_.width, config_.height, *classes_, config_.name);
     source_->frames = s.frames;
   } else {
     source_->disk = std::make_unique<kitti::SemanticKittiSequence>(s.path, *classes_, s.name);
@@ -111,7 +111,7 @@ const SequenceSpec& Stream::current_sequence() const {
   return config_.sequences[seq_];
 }
 
-const kitti::Calib& Stream::current_calib() const {
+const Calib& Stream::current_calib() const {
   COMAC_CHECK(opened_, "stream ", config_.name, ": no frame read yet");
   return source_->calib();
 }

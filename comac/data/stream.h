@@ -9,7 +9,7 @@
 
 #include "comac/data/classes.h"
 #include "comac/data/frame.h"
-#include "comac/data/kitti/calib.h"
+#include "comac/data/geometry/camera_calib.h"
 #include "comac/data/stream_config.h"
 
 namespace comac::data {
@@ -41,7 +41,7 @@ class Stream {
   void seek(int64_t frames);
   // The sequence of the last frame returned, and its calibration.
   const SequenceSpec& current_sequence() const;
-  const kitti::Calib& current_calib() const;
+  const Calib& current_calib() const;
 
  private:
   struct Source;

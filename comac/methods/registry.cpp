@@ -1,9 +1,11 @@
-// The method factory: one line per method.
+// The method factory: one line per method, in method_names() order.
+#include <mutex>
+#include <vector>
+
 #include "comac/methods/comac/comac_method.h"
 #include "comac/methods/cotta/cotta_method.h"
 #include "comac/methods/eata/eata_method.h"
-#include "comac/methods/lame/lame_method.h"
-#include "comac/methods/method.h"
+#include "comac/methods/method_registry.h"
 #include "comac/methods/mmtta/mmtta_method.h"
 #include "comac/methods/pslabel/pslabel_method.h"
 #include "comac/methods/source/source_method.h"
@@ -12,42 +14,123 @@
 
 namespace comac::methods {
 
+namespace {
+
+struct Entry {
+  std::string name;
+  MethodFactory factory;  // empty: provided by `library`, not registered yet
+  std::string library;    // the library and register call that provide it, for the error
+};
+
+// A factory from a settings type and a constructor taking (source, settings, seed).
+template <class Settings, class Make>
+MethodFactory factory(Make make) {
+  return {[make](const models::SourceModel& source, const json::Value& settings, const std::string& where,
+                 uint64_t seed) { return make(source, Settings::from_json(settings, where), seed); },
+          [] { return Settings::schema().help(); }};
+}
+
+std::vector<Entry> core_methods() {
+  using Src = const models::SourceModel&;
+  std::vector<Entry> e;
+  auto add = [&e](std::string name, MethodFactory f) { e.push_back({std::move(name), std::move(f), ""}); };
+  add("source", {[](Src source, const json::Value& settings, const std::string&, uint64_t) {
+                   return std::unique_ptr<Method>(std::make_unique<SourceMethod>(source, settings));
+                 },
+                 [] { return std::string(); }});
+  add("pslabel", factory<PslabelSettings>([](Src s, const PslabelSettings& c, uint64_t) {
+        return std::unique_ptr<Method>(std::make_unique<PslabelMethod>(s, c));
+      }));
+  add("tent", factory<TentSettings>([](Src s, const TentSettings& c, uint64_t) {
+        return std::unique_ptr<Method>(std::make_unique<TentMethod>(s, c));
+      }));
+  e.push_back({"lame", {}, "comac::lame (CHOLMOD): link it and call comac::methods::register_lame()"});
+  add("xmuda_pl", factory<XmudaPlSettings>([](Src s, const XmudaPlSettings& c, uint64_t seed) {
+        return std::unique_ptr<Method>(std::make_unique<XmudaPlMethod>(s, c, seed));
+      }));
+  add("mmtta",
+      {[](Src s, const json::Value& v, const std::string& where, uint64_t seed) {
+         return std::unique_ptr<Method>(std::make_unique<MmttaMethod>(s, MmttaSettings::from_json(v, where, {}), seed));
+       },
+       [] { return MmttaSettings::schema().help(); }});
+  add("mmtta_rs", {[](Src s, const json::Value& v, const std::string& where, uint64_t seed) {
+                     return std::unique_ptr<Method>(std::make_unique<MmttaMethod>(
+                         s, MmttaSettings::from_json(v, where, {.restore = 0.01}), seed, "mmtta_rs"));
+                   },
+                   [] { return MmttaSettings::schema().help({.restore = 0.01}); }});
+  add("cotta", factory<CottaSettings>([](Src s, const CottaSettings& c, uint64_t seed) {
+        return std::unique_ptr<Method>(std::make_unique<CottaMethod>(s, c, seed));
+      }));
+  add("eata",
+      {[](Src s, const json::Value& v, const std::string& where, uint64_t) {
+         return std::unique_ptr<Method>(std::make_unique<EataMethod>(s, EataSettings::from_json(v, where, {}), "eata"));
+       },
+       [] { return EataSettings::schema().help(); }});
+  add("eta", {[](Src s, const json::Value& v, const std::string& where, uint64_t) {
+                return std::unique_ptr<Method>(
+                    std::make_unique<EataMethod>(s, EataSettings::from_json(v, where, {.fisher = false}), "eta"));
+              },
+              [] { return EataSettings::schema().help({.fisher = false}); }});
+  add("comac", factory<ComacSettings>([](Src s, const ComacSettings& c, uint64_t seed) {
+        return std::unique_ptr<Method>(std::make_unique<ComacMethod>(s, c, seed));
+      }));
+  return e;
+}
+
+std::mutex g_mutex;
+std::vector<Entry>& entries() {
+  static std::vector<Entry> e = core_methods();
+  return e;
+}
+
+// The registered factory of `name`; a comac::Error naming the library to link when it is
+// known but not registered, or the methods there are when it is unknown.
+const MethodFactory& find(const std::string& name) {
+  for (const Entry& e : entries()) {
+    if (e.name != name) continue;
+    COMAC_CHECK(e.factory.make, "method '", name, "' is not in the libraries linked: it is in ", e.library);
+    return e.factory;
+  }
+  std::string names;
+  for (const Entry& e : entries())
+    if (e.factory.make) names += (names.empty() ? "" : ", ") + e.name;
+  throw Error(str("unknown method '", name, "' (methods: ", names, ")"));
+}
+
+}  // namespace
+
+void register_method(const std::string& name, MethodFactory f) {
+  COMAC_CHECK(f.make && f.settings_help, "register_method('", name, "'): the factory is incomplete");
+  std::lock_guard<std::mutex> lock(g_mutex);
+  for (Entry& e : entries())
+    if (e.name == name) {
+      e.factory = std::move(f);
+      return;
+    }
+  entries().push_back({name, std::move(f), ""});
+}
+
 std::vector<std::string> method_names() {
-  return {"source", "pslabel", "tent", "lame", "xmuda_pl", "mmtta", "mmtta_rs", "cotta", "eata", "eta", "comac"};
+  std::lock_guard<std::mutex> lock(g_mutex);
+  std::vector<std::string> names;
+  for (const Entry& e : entries())
+    if (e.factory.make) names.push_back(e.name);
+  return names;
 }
 
 std::string method_settings_help(const std::string& name) {
-  if (name == "source") return "";
-  if (name == "pslabel") return PslabelSettings::schema().help();
-  if (name == "tent") return TentSettings::schema().help();
-  if (name == "lame") return LameSettings::schema().help();
-  if (name == "xmuda_pl") return XmudaPlSettings::schema().help();
-  if (name == "mmtta") return MmttaSettings::schema().help();
-  if (name == "mmtta_rs") return MmttaSettings::schema().help({.restore = 0.01});
-  if (name == "cotta") return CottaSettings::schema().help();
-  if (name == "eata") return EataSettings::schema().help();
-  if (name == "eta") return EataSettings::schema().help({.fisher = false});
-  if (name == "comac") return ComacSettings::schema().help();
-  throw Error(str("unknown method '", name, "'"));
+  std::lock_guard<std::mutex> lock(g_mutex);
+  return find(name).settings_help();
 }
 
 std::unique_ptr<Method> make_method(const std::string& name, const models::SourceModel& source,
                                     const json::Value& settings, uint64_t seed) {
-  const std::string where = "adapt." + name;
-  if (name == "source") return std::make_unique<SourceMethod>(source, settings);
-  if (name == "pslabel") return std::make_unique<PslabelMethod>(source, PslabelSettings::from_json(settings, where));
-  if (name == "tent") return std::make_unique<TentMethod>(source, TentSettings::from_json(settings, where));
-  if (name == "lame") return std::make_unique<LameMethod>(source, LameSettings::from_json(settings, where));
-  if (name == "xmuda_pl") return std::make_unique<XmudaPlMethod>(source, XmudaPlSettings::from_json(settings, where), seed);
-  if (name == "mmtta") return std::make_unique<MmttaMethod>(source, MmttaSettings::from_json(settings, where, {}), seed);
-  if (name == "mmtta_rs") return std::make_unique<MmttaMethod>(source, MmttaSettings::from_json(settings, where, {.restore = 0.01}), seed, name);
-  if (name == "cotta") return std::make_unique<CottaMethod>(source, CottaSettings::from_json(settings, where), seed);
-  if (name == "eata") return std::make_unique<EataMethod>(source, EataSettings::from_json(settings, where, {}), name);
-  if (name == "eta") return std::make_unique<EataMethod>(source, EataSettings::from_json(settings, where, {.fisher = false}), name);
-  if (name == "comac") return std::make_unique<ComacMethod>(source, ComacSettings::from_json(settings, where), seed);
-  std::string names;
-  for (auto& n : method_names()) names += (names.empty() ? "" : ", ") + n;
-  throw Error(str("unknown method '", name, "' (methods: ", names, ")"));
+  MethodFactory f;
+  {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    f = find(name);
+  }
+  return f.make(source, settings, "adapt." + name, seed);
 }
 
 }  // namespace comac::methods

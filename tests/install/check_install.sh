@@ -1,14 +1,39 @@
 #!/usr/bin/env bash
-# Installs the build into a temporary prefix and builds a small consumer project that does
-# find_package(comac) and links comac::comac, then runs it.
+# Installs the build into a temporary prefix and builds two consumer projects against it with
+# find_package(comac): one links comac::comac (everything), one only comac::core, whose link
+# line and binary must hold neither Embree nor CHOLMOD. Runs both.
 set -euo pipefail
 build_dir=$1 src_dir=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cmake --install "$build_dir" --prefix "$tmp/prefix" >/dev/null
-mkdir -p "$tmp/consumer"
-cp "$src_dir/CMakeLists.txt.in" "$tmp/consumer/CMakeLists.txt"
-cp "$src_dir/consumer.cpp" "$tmp/consumer/"
-cmake -S "$tmp/consumer" -B "$tmp/consumer/build" -G Ninja -DCMAKE_PREFIX_PATH="$tmp/prefix" >/dev/null
-cmake --build "$tmp/consumer/build" >/dev/null
+
+build_consumer() {  # name, CMakeLists template
+  mkdir -p "$tmp/$1"
+  cp "$src_dir/$2" "$tmp/$1/CMakeLists.txt"
+  cp "$src_dir/$1.cpp" "$tmp/$1/"
+  cmake -S "$tmp/$1" -B "$tmp/$1/build" -G Ninja -DCMAKE_PREFIX_PATH="$tmp/prefix" >/dev/null
+  cmake --build "$tmp/$1/build" >/dev/null
+}
+
+build_consumer consumer CMakeLists.txt.in
 "$tmp/consumer/build/consumer"
+
+build_consumer consumer_core CMakeLists_core.txt.in
+link=$(ninja -C "$tmp/consumer_core/build" -t commands consumer_core | tail -n 1)
+if grep -Eiq 'embree|cholmod|suitesparse|comac_sim|comac_lame' <<<"$link"; then
+  echo "FAILED: the core consumer's link line names Embree, CHOLMOD or a part beyond the core:" >&2
+  echo "$link" >&2
+  exit 1
+fi
+if ldd "$tmp/consumer_core/build/consumer_core" | grep -Eiq 'embree|cholmod'; then
+  echo "FAILED: the core consumer loads Embree or CHOLMOD:" >&2
+  ldd "$tmp/consumer_core/build/consumer_core" >&2
+  exit 1
+fi
+if nm -C "$tmp/consumer_core/build/consumer_core" | grep -Eq ' (rtc[A-Z]|cholmod_)'; then
+  echo "FAILED: the core consumer holds Embree or CHOLMOD symbols" >&2
+  exit 1
+fi
+echo "core consumer: no Embree, no CHOLMOD on the link line, in ldd or in the symbols"
+"$tmp/consumer_core/build/consumer_core"

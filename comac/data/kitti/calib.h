@@ -6,16 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "comac/data/geometry/camera_calib.h"
+
 namespace comac::data::kitti {
-
-using Mat34 = std::array<double, 12>;  // row-major 3 x 4
-using Mat44 = std::array<double, 16>;  // row-major 4 x 4
-
-Mat44 mat44_identity();
-Mat44 mat44_from_34(const Mat34& m);  // appends the row 0 0 0 1
-Mat44 mat44_from_33(const std::array<double, 9>& r);
-Mat44 mul44(const Mat44& a, const Mat44& b);
-Mat34 mul34_44(const Mat34& a, const Mat44& b);
 
 // All "KEY: numbers" lines of a file. Malformed lines are comac::Errors naming file and line.
 class CalibFile {
@@ -32,14 +25,6 @@ class CalibFile {
  private:
   std::string path_;
   std::map<std::string, std::vector<double>> values_;
-};
-
-// The calibration a frame needs: the camera projection and LiDAR -> camera transform.
-struct Calib {
-  Mat34 P2{};           // rectified camera 2 projection
-  Mat44 velo_to_cam{};  // LiDAR -> (rectified) camera 0, including R0_rect where the layout has it
-  // P2 * velo_to_cam: LiDAR point [x y z 1] -> homogeneous pixel [u w, v w, w].
-  Mat34 projection() const { return mul34_44(P2, velo_to_cam); }
 };
 
 Calib read_odometry_calib(const std::string& path);  // calib.txt: P2, Tr

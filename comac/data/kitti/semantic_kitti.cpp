@@ -4,7 +4,7 @@
 #include <filesystem>
 
 #include "comac/data/io/png.h"
-#include "comac/data/kitti/projection.h"
+#include "comac/data/geometry/projection.h"
 #include "comac/data/kitti/scan_files.h"
 #include "tensor/error.h"
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "comac/data/kitti/projection.h"
+#include "comac/data/geometry/projection.h"
 #include "comac/data/sim/hash_noise.h"
 #include "comac/data/sim/shading.h"
 #include "tensor/threads.h"
@@ -32,7 +32,7 @@ int64_t lidar_rays(const LidarConfig& lidar, const CameraConfig& camera) {
 
 void cast_lidar(std::vector<LidarPoint>& out, std::vector<LidarPoint>& slots, std::vector<uint8_t>& valid,
                 const Scene& scene, const LidarConfig& lidar, const CameraConfig& camera,
-                const kitti::Mat34& P, const Condition& cond, const EgoPose& pose, uint64_t frame_seed) {
+                const Mat34& P, const Condition& cond, const EgoPose& pose, uint64_t frame_seed) {
   const Window win = window(lidar, camera);
   const int64_t beams = static_cast<int64_t>(lidar.elevations_deg.size());
   const int64_t rays = beams * win.columns;
@@ -126,7 +126,7 @@ void cast_lidar(std::vector<LidarPoint>& out, std::vector<LidarPoint>& slots, st
         q.intensity = intensity;
         q.raw = raw;
         q.part = part;
-        if (!kitti::project_point(&q.row, &q.col, q.x, q.y, q.z, P, H, W)) continue;
+        if (!project_point(&q.row, &q.col, q.x, q.y, q.z, P, H, W)) continue;
         slots[ray] = q;
         valid[ray] = 1;
       }

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "comac/data/kitti/calib.h"
+#include "comac/data/geometry/camera_calib.h"
 #include "comac/data/sim/conditions.h"
 #include "comac/data/sim/scene.h"
 #include "comac/data/sim/sensors.h"
@@ -31,7 +31,7 @@ struct LidarPoint {
 // frames. Deterministic: every random draw is a hash of (frame_seed, ray index).
 void cast_lidar(std::vector<LidarPoint>& out, std::vector<LidarPoint>& scratch, std::vector<uint8_t>& valid,
                 const Scene& scene, const LidarConfig& lidar, const CameraConfig& camera,
-                const kitti::Mat34& projection, const Condition& cond, const EgoPose& pose, uint64_t frame_seed);
+                const Mat34& projection, const Condition& cond, const EgoPose& pose, uint64_t frame_seed);
 
 // The number of rays cast per sweep for this rig (for benchmarks).
 int64_t lidar_rays(const LidarConfig& lidar, const CameraConfig& camera);

@@ -82,8 +82,8 @@ CameraConfig camera_preset(const std::string& name, int64_t width, int64_t heigh
   throw Error(str("unknown camera preset '", name, "' (known: ", known, ")"));
 }
 
-kitti::Calib rig_calib(const CameraConfig& cam) {
-  kitti::Calib c;
+Calib rig_calib(const CameraConfig& cam) {
+  Calib c;
   c.P2 = {cam.fx, 0, cam.cx, 0, 0, cam.fy, cam.cy, 0, 0, 0, 1, 0};
   // Rows: camera x = -LiDAR y, camera y = -LiDAR z, camera z = LiDAR x; t = -R * offset.
   const double ox = cam.offset.x, oy = cam.offset.y, oz = cam.offset.z;

@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "comac/data/kitti/calib.h"
+#include "comac/data/geometry/camera_calib.h"
 #include "comac/data/sim/vec.h"
 
 namespace comac::data::sim {
@@ -55,7 +55,7 @@ std::vector<std::string> camera_preset_names();
 
 // KITTI-style calibration of the rig: P2 = K [I | 0], Tr = LiDAR -> camera (axes x right,
 // y down, z forward).
-kitti::Calib rig_calib(const CameraConfig& camera);
+Calib rig_calib(const CameraConfig& camera);
 // Horizontal half field of view of the camera (radians), for the LiDAR's azimuth window.
 float camera_half_hfov(const CameraConfig& camera);
 

@@ -10,14 +10,15 @@
 
 #include "comac/data/classes.h"
 #include "comac/data/frame.h"
-#include "comac/data/kitti/calib.h"
+#include "comac/data/geometry/camera_calib.h"
 #include "comac/data/sim/camera.h"
 #include "comac/data/sim/street.h"
+#include "comac/data/simulator_hook.h"
 #include "comac/data/stream_config.h"
 
 namespace comac::data::sim {
 
-class SequenceSimulator {
+class SequenceSimulator final : public SimulatedSequence {
  public:
   // width x height: the camera image size (intrinsics scale with it).
   SequenceSimulator(const SequenceSpec& spec, int64_t width, int64_t height, const ClassSet& classes);
@@ -25,10 +26,10 @@ class SequenceSimulator {
   int64_t num_frames() const { return spec_.frames; }
   // Renders frame `index` (0-based within this sequence) into `out`, reusing its tensors when
   // their shapes fit and nobody else holds them.
-  void render(int64_t index, Frame& out);
+  void render(int64_t index, Frame& out) override;
 
   EgoPose pose(int64_t index) const;
-  const kitti::Calib& calib() const { return calib_; }
+  const Calib& calib() const override { return calib_; }
   const Scene& scene() const { return scene_; }
   const Street& street() const { return street_; }
   const Condition& condition() const { return cond_; }
@@ -45,8 +46,8 @@ class SequenceSimulator {
   SceneStyle style_;
   LidarConfig lidar_;
   CameraConfig camera_;
-  kitti::Calib calib_;
-  kitti::Mat34 projection_{};
+  Calib calib_;
+  Mat34 projection_{};
   Scene scene_;
   Street street_;
   int64_t first_frame_ = 0;  // trajectory offset (part k of n)

@@ -123,7 +123,7 @@ TEST(FuzzRegressions, CalibNulByteInsideALineIsAnError) {
   EXPECT_NE(e.find("not a finite number"), std::string::npos) << e;
   // The same file without the NUL reads, with every number.
   text[text.find('\0')] = ' ';
-  kitti::Calib c = kitti::odometry_calib(kitti::CalibFile::parse(text, "ok.txt"));
+  Calib c = kitti::odometry_calib(kitti::CalibFile::parse(text, "ok.txt"));
   EXPECT_EQ(c.velo_to_cam[11], 12.0);
 }
 

@@ -13,7 +13,7 @@
 #include "comac/data/io/png.h"
 #include "comac/data/kitti/calib.h"
 #include "comac/data/kitti/kitti_object.h"
-#include "comac/data/kitti/projection.h"
+#include "comac/data/geometry/projection.h"
 #include "comac/data/kitti/scan_files.h"
 #include "comac/data/kitti/semantic_kitti.h"
 #include "comac/data/stream.h"
@@ -95,13 +95,13 @@ TEST(SemanticKittiLayout, SimulatedStreamRoundTrips) {
 
 TEST(SemanticKittiLayout, CalibWritesExactly) {
   const std::string dir = test::temp_dir("calib");
-  kitti::Calib c;
+  Calib c;
   c.P2 = {721.5377, 0, 609.5593, 44.85728, 0, 721.5377, 172.854, 0.2163791, 0, 0, 1, 0.002745884};
-  c.velo_to_cam = kitti::mat44_from_34({7.533745e-03, -9.999714e-01, -6.166020e-04, -4.069766e-03, 1.480249e-02,
+  c.velo_to_cam = mat44_from_34({7.533745e-03, -9.999714e-01, -6.166020e-04, -4.069766e-03, 1.480249e-02,
                                         7.280733e-04, -9.998902e-01, -7.631618e-02, 9.998621e-01, 7.523790e-03,
                                         1.480755e-02, -2.717806e-01});
   kitti::write_odometry_calib(dir + "/calib.txt", c);
-  kitti::Calib r = kitti::read_odometry_calib(dir + "/calib.txt");
+  Calib r = kitti::read_odometry_calib(dir + "/calib.txt");
   EXPECT_EQ(r.P2, c.P2);
   EXPECT_EQ(r.velo_to_cam, c.velo_to_cam);
   fs::remove_all(dir);
@@ -207,9 +207,9 @@ TEST(BadInput, NanCoordinates) {
   std::string e = test::error_text([&] { kitti::read_velodyne(dir + "/000000.bin"); });
   EXPECT_NE(e.find("000000.bin"), std::string::npos) << e;
   EXPECT_NE(e.find("point 1"), std::string::npos) << e;
-  std::vector<kitti::ProjectedPoint> out;
-  kitti::Mat34 P = {700, 0, 300, 0, 0, 700, 100, 0, 0, 0, 1, 0};
-  e = test::error_text([&] { kitti::project_points(out, v, 2, 4, P, 200, 600, "cloud.bin"); });
+  std::vector<ProjectedPoint> out;
+  Mat34 P = {700, 0, 300, 0, 0, 700, 100, 0, 0, 0, 1, 0};
+  e = test::error_text([&] { project_points(out, v, 2, 4, P, 200, 600, "cloud.bin"); });
   EXPECT_NE(e.find("cloud.bin: point 1"), std::string::npos) << e;
   fs::remove_all(dir);
 }

@@ -37,7 +37,7 @@ struct Expected {
   std::vector<int64_t> index;
   std::vector<int32_t> row, col;
 };
-Expected project_naive(const Tensor& scan, const kitti::Mat34& P, int64_t H, int64_t W) {
+Expected project_naive(const Tensor& scan, const Mat34& P, int64_t H, int64_t W) {
   Expected e;
   for (int64_t i = 0; i < scan.size(0); ++i) {
     double x = scan[4 * i], y = scan[4 * i + 1], z = scan[4 * i + 2];
@@ -83,7 +83,7 @@ TEST(SemanticKittiReal, FrameInViewLabelsAndProjection) {
   Tensor scan = kitti::read_velodyne(seq00() + "/velodyne/000000.bin");
   kitti::CalibFile cf = kitti::CalibFile::read(seq00() + "/calib.txt");
   auto p2 = cf.get("P2", 12), tr = cf.get("Tr", 12);
-  kitti::Mat34 P{};
+  Mat34 P{};
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) {
       double s = 0;
@@ -148,7 +148,7 @@ TEST(KittiObjectReal, FramesWithTheirImages) {
   const int64_t sizes[3][2] = {{370, 1224}, {375, 1242}, {375, 1242}};
   for (int k = 0; k < 3; ++k) {
     Frame f;
-    kitti::Calib calib;
+    Calib calib;
     kitti::load_kitti_object_frame(object_root(), k, f, &calib);
     ASSERT_EQ(f.image.shape(), Shape({3, sizes[k][0], sizes[k][1]})) << "frame " << k;
     double mean = 0;
@@ -169,7 +169,7 @@ TEST(KittiObjectReal, FramesWithTheirImages) {
         for (int j = 0; j < 3; ++j) s += r0[3 * r + j] * tr[4 * j + c];
         RT[4 * r + c] = s;
       }
-    kitti::Mat34 P{};
+    Mat34 P{};
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c) {
         double s = 0;

@@ -157,7 +157,7 @@ TEST(Simulator, ProjectionAgreesWithTheCameraLabelImage) {
     SequenceSimulator sim(spec, 620, 188, s2s_classes());  // sim-kitti's own size
     Frame f;
     sim.render(0, f);
-    const kitti::Mat44& T = sim.calib().velo_to_cam;
+    const Mat44& T = sim.calib().velo_to_cam;
     const int64_t H = f.height, W = f.width, n = f.num_points();
     int64_t eligible = 0, agree = 0;
     for (int64_t i = 0; i < n; ++i) {

@@ -6,10 +6,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "comac/data/kitti/calib.h"
+#include "comac/data/geometry/matrix.h"
 #include "tensor/tensor.h"
 
-namespace comac::data::kitti {
+namespace comac::data {
 
 struct ProjectedPoint {
   int64_t index;  // row of the input point
@@ -25,11 +25,11 @@ void project_points(std::vector<ProjectedPoint>& out, const float* points, int64
 inline bool project_point(int32_t* row, int32_t* col, double x, double y, double z, const Mat34& P,
                           int64_t height, int64_t width);
 
-}  // namespace comac::data::kitti
+}  // namespace comac::data
 
 #include <cmath>
 
-namespace comac::data::kitti {
+namespace comac::data {
 inline bool project_point(int32_t* row, int32_t* col, double x, double y, double z, const Mat34& P,
                           int64_t height, int64_t width) {
   if (!(x > 0.0)) return false;
@@ -43,4 +43,4 @@ inline bool project_point(int32_t* row, int32_t* col, double x, double y, double
   *col = static_cast<int32_t>(std::floor(u));
   return true;
 }
-}  // namespace comac::data::kitti
+}  // namespace comac::data

@@ -1,8 +1,8 @@
-#include "comac/data/kitti/projection.h"
+#include "comac/data/geometry/projection.h"
 
 #include "tensor/error.h"
 
-namespace comac::data::kitti {
+namespace comac::data {
 
 void project_points(std::vector<ProjectedPoint>& out, const float* points, int64_t n, int64_t stride,
                     const Mat34& P, int64_t height, int64_t width, const char* what) {
@@ -16,4 +16,4 @@ void project_points(std::vector<ProjectedPoint>& out, const float* points, int64
   }
 }
 
-}  // namespace comac::data::kitti
+}  // namespace comac::data
