@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Installs the build into a temporary prefix and builds two consumer projects against it with
-# find_package(comac): one links comac::comac (everything), one only comac::core, whose link
-# line and binary must hold neither Embree nor CHOLMOD. Runs both.
+# Installs the build into a temporary prefix and builds three consumer projects against it
+# with find_package(comac): one links comac::comac (everything), one comac::sim and
+# comac::lame, one only comac::core, whose link line and binary must hold neither Embree nor
+# CHOLMOD. Runs them.
 set -euo pipefail
 build_dir=$1 src_dir=$2
 tmp=$(mktemp -d)
@@ -18,6 +19,9 @@ build_consumer() {  # name, CMakeLists template
 
 build_consumer consumer CMakeLists.txt.in
 "$tmp/consumer/build/consumer"
+
+build_consumer consumer_parts CMakeLists_parts.txt.in
+"$tmp/consumer_parts/build/consumer_parts"
 
 build_consumer consumer_core CMakeLists_core.txt.in
 link=$(ninja -C "$tmp/consumer_core/build" -t commands consumer_core | tail -n 1)
