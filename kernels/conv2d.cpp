@@ -3,297 +3,172 @@
 #include <algorithm>
 #include <cstring>
 
-#include "kernels/conv_common.h"
-#include "kernels/gemm.h"
-#include "kernels/im2col.h"
+#include "kernels/conv2d_at.h"
+#include "kernels/conv2d_im2col.h"
+#include "kernels/conv2d_reference.h"
 #include "kernels/winograd.h"
 #include "tensor/arena.h"
 #include "tensor/error.h"
-#include "tensor/threads.h"
 
 namespace comac::kernels {
 
 namespace {
-// Column buffer per band, in floats (256 KB: the band's columns and Eigen's packed copy of
-// them share the 1 MB L2). Bands are at least kMinPixels wide so that each GEMM is wide
-// enough to amortise packing the weights.
-constexpr int64_t kColBudget = 64 * 1024;
-constexpr int64_t kMinPixels = 128;
-constexpr int64_t kChannelBlock = 128;  // output (forward, weight grad) / input (input grad) channels per item
-constexpr int64_t kWeightGroups = 8;    // partial sums of the weight gradient (before channel blocking)
-
-// 1x1, stride 1, no padding: the column matrix is the image itself.
-bool is_pointwise(const Conv2dShape& s) {
-  return s.Kh == 1 && s.Kw == 1 && s.stride_h == 1 && s.stride_w == 1 && s.pad_h == 0 && s.pad_w == 0;
-}
-
-// One band of output rows of one image.
-struct Band {
-  int64_t n, oh0, oh1;
-  int64_t pixels(int64_t Wo) const { return (oh1 - oh0) * Wo; }
-};
-Band band_of(const Conv2dShape& s, const Conv2dTiling& t, int64_t n, int64_t b) {
-  const int64_t oh0 = b * t.rows;
-  return {n, oh0, std::min(s.Ho(), oh0 + t.rows)};
-}
-
-// The band's column matrix: x itself for pointwise convs (ld = H*W),
-// else im2col into `scratch` (ld = band pixels).
-const float* band_columns(float* scratch, int64_t& ld, const float* x, const Conv2dShape& s, const Band& bd) {
-  const int64_t HW = s.H * s.W;
-  const float* x_n = x + bd.n * s.Ci * HW;
-  if (is_pointwise(s)) {
-    ld = HW;
-    return x_n + bd.oh0 * s.W;
-  }
-  im2col_band(scratch, x_n, s, bd.oh0, bd.oh1, 0, s.Ci);
-  ld = bd.pixels(s.Wo());
-  return scratch;
-}
-// Winograd F(4x4, 3x3) for 3x3 stride-1 pad-1 convs with at least 1024 output pixels and 16
-// channels each way (forward, input and weight gradients): bench_winograd has it 1.7-2.5x
-// faster than im2col on every such layer of UNetResNet34, and about even or slower on the
-// 20x30 and 10x15 maps of the narrow net.
+// Auto takes Winograd F(4x4, 3x3) for 3x3 stride-1 pad-1 convs with at least 1024 output
+// pixels and 16 channels each way (forward, input and weight gradients): bench_winograd has it
+// 1.7-2.5x faster than im2col on every such layer of UNetResNet34, and about even or slower on
+// the 20x30 and 10x15 maps of the narrow net.
 constexpr int64_t kWinogradMinPixels = 1024, kWinogradMinChannels = 16;
-bool use_winograd(const Conv2dShape& s) { return conv2d_uses_winograd(s); }
+
+bool is_winograd(ConvAlgo a) { return a == ConvAlgo::Winograd4 || a == ConvAlgo::Winograd2; }
+int tile_of(ConvAlgo a) { return a == ConvAlgo::Winograd4 ? 4 : 2; }
+
+// The descriptor's pre-op as the kernels take it: from the first channel of the x part.
+ConvInputPreop kernel_preop(const ConvInput& in) {
+  if (!in.preop) return {};
+  return {in.preop->scale, in.preop->shift, in.head_channels};
+}
+
+// Checks the shape and input, resolves Auto; `where` names the entry point in errors.
+ConvAlgo resolve(ConvAlgo algo, const Conv2dShape& s, const ConvInput& in, bool reads_input, const char* where) {
+  conv2d_check(s, in);
+  COMAC_CHECK(!reads_input || (in.x && (in.head_channels == 0 || in.head)), where, ": input part missing (x ",
+              in.x ? "given" : "null", ", head of ", in.head_channels, " channels ", in.head ? "given" : "null",
+              ") for ", s.str());
+  if (algo == ConvAlgo::Auto) return conv2d_auto_algo(s, in);
+  COMAC_CHECK(conv2d_algo_applies(algo, s, in), where, ": ", conv_algo_name(algo),
+              " needs a 3x3 kernel, stride 1, padding 1 and a whole output map, got ", s.str(),
+              in.pixels ? " with a pixel list" : "");
+  return algo;
+}
+
+// The input as one tensor for the im2col and reference paths: x itself, or [head; pre(x)]
+// stacked in the arena (the caller holds a scope on it).
+const float* whole_input(const ConvInput& in, const Conv2dShape& s, Arena& arena) {
+  const ConvInputPreop pre = kernel_preop(in);
+  const int64_t ca = in.head_channels;
+  if (ca == 0 && !pre.scale) return in.x;
+  float* x = arena.alloc<float>(static_cast<size_t>(s.x_numel()));
+  const int64_t HW = s.H * s.W, cb = s.Ci - ca;
+  for (int64_t n = 0; n < s.N; ++n)
+    for (int64_t c = 0; c < s.Ci; ++c) {
+      const float* src = c < ca ? in.head + (n * ca + c) * HW : in.x + (n * cb + c - ca) * HW;
+      float* dst = x + (n * s.Ci + c) * HW;
+      if (pre.scale && c >= pre.first) {
+        const float sc = pre.scale[c - pre.first], sh = pre.shift[c - pre.first];
+        for (int64_t i = 0; i < HW; ++i) dst[i] = std::max(src[i] * sc + sh, 0.0f);
+      } else {
+        std::memcpy(dst, src, sizeof(float) * static_cast<size_t>(HW));
+      }
+    }
+  return x;
+}
 }  // namespace
 
-bool conv2d_uses_winograd(const Conv2dShape& s) {
-  return winograd_applicable(s) && s.N * s.H * s.W >= kWinogradMinPixels && s.Ci >= kWinogradMinChannels &&
-         s.Co >= kWinogradMinChannels;
+const char* conv_algo_name(ConvAlgo a) {
+  switch (a) {
+    case ConvAlgo::Auto: return "auto";
+    case ConvAlgo::Im2col: return "im2col";
+    case ConvAlgo::Winograd4: return "winograd4";
+    case ConvAlgo::Winograd2: return "winograd2";
+    case ConvAlgo::Reference: return "reference";
+  }
+  return "?";
 }
 
-std::string Conv2dShape::str() const {
-  return comac::str("x[", N, ",", Ci, ",", H, ",", W, "] w[", Co, ",", Ci, ",", Kh, ",", Kw, "] stride ", stride_h,
-                    "x", stride_w, " pad ", pad_h, "x", pad_w);
-}
-
-void conv2d_check(const Conv2dShape& s) {
-  COMAC_CHECK(s.N >= 1 && s.Ci >= 1 && s.H >= 1 && s.W >= 1 && s.Co >= 1 && s.Kh >= 1 && s.Kw >= 1,
-              "conv2d: sizes must be positive: ", s.str());
-  COMAC_CHECK(s.stride_h >= 1 && s.stride_w >= 1, "conv2d: stride must be positive: ", s.str());
-  COMAC_CHECK(s.pad_h >= 0 && s.pad_w >= 0, "conv2d: padding must be non-negative: ", s.str());
-  COMAC_CHECK(s.H + 2 * s.pad_h >= s.Kh && s.W + 2 * s.pad_w >= s.Kw,
-              "conv2d: kernel larger than the padded input: ", s.str());
-}
-
-Conv2dTiling conv2d_tiling(const Conv2dShape& s, bool input_grad) {
-  const int64_t Ho = s.Ho(), Wo = s.Wo(), ckk = s.Ci * s.Kh * s.Kw;
-  Conv2dTiling t;
-  int64_t rows = std::max<int64_t>(1, kColBudget / std::max<int64_t>(1, Wo * ckk));
-  rows = std::max(rows, ceil_div(kMinPixels, Wo));
-  rows = std::min(rows, Ho);
-  rows = balanced_block(Ho, rows);
-  // Input gradient: bands b and b + 2 read disjoint input rows iff (rows + 1) * sh >= Kh, so
-  // the even bands, then the odd ones, scatter without races.
-  if (input_grad) rows = std::min(Ho, std::max(rows, ceil_div(s.Kh, s.stride_h) - 1));
-  t.rows = rows;
-  t.bands = ceil_div(Ho, rows);
-  t.co_block = balanced_block(s.Co, kChannelBlock);
-  t.ci_block = balanced_block(s.Ci, kChannelBlock);
-  const int64_t co_blocks = ceil_div(s.Co, t.co_block);
-  t.groups = std::clamp<int64_t>(kWeightGroups / co_blocks, 1, s.N * t.bands);
-  return t;
-}
-
-// Forward: per (image, band, block of output channels), y_band[co, P] = b[co] + w[co, Ci*Kh*Kw] * col[Ci*Kh*Kw, P],
-// written straight into y (ldc = Ho*Wo).
-void conv2d_forward_im2col(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s) {
+void conv2d_check(const Conv2dShape& s, const ConvInput& in) {
   conv2d_check(s);
-  const Conv2dTiling t = conv2d_tiling(s);
-  const int64_t HoWo = s.Ho() * s.Wo(), ckk = s.Ci * s.Kh * s.Kw;
-  const int64_t co_blocks = ceil_div(s.Co, t.co_block), items = s.N * t.bands * co_blocks;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
-  for (int64_t it = 0; it < items; ++it) {
-    const int64_t cb = it % co_blocks, nb = it / co_blocks;
-    const Band bd = band_of(s, t, nb / t.bands, nb % t.bands);
-    const int64_t P = bd.pixels(s.Wo()), co0 = cb * t.co_block, nco = std::min(t.co_block, s.Co - co0);
-    Arena& arena = thread_arena();
-    Arena::Scope scope(arena);
-    float* scratch = is_pointwise(s) ? nullptr : arena.alloc<float>(static_cast<size_t>(ckk * P));
-    int64_t ld = 0;
-    const float* col = band_columns(scratch, ld, x, s, bd);
-    float* yb = y + (bd.n * s.Co + co0) * HoWo + bd.oh0 * s.Wo();
-    // With a bias, the band starts as the bias and the GEMM accumulates onto it (Eigen would
-    // otherwise zero the band first: one pass over it either way).
-    if (b)
-      for (int64_t co = 0; co < nco; ++co) std::fill(yb + co * HoWo, yb + co * HoWo + P, b[co0 + co]);
-    gemm(yb, w + co0 * ckk, col, {.M = nco, .N = P, .K = ckk, .beta = b ? 1.0f : 0.0f, .ldb = ld, .ldc = HoWo});
+  COMAC_CHECK(!in.preop || (in.preop->scale && in.preop->shift),
+              "conv2d: a BN + ReLU pre-op needs its scale and shift both given: ", s.str());
+  conv_parts_check(s, in.head_channels, kernel_preop(in), "conv2d");
+  if (in.pixels) {
+    COMAC_CHECK(in.pixels->count == 0 || in.pixels->rc, "conv2d: ", in.pixels->count, " pixels given as null");
+    conv2d_at_check(s, in.head_channels, in.pixels->rc, in.pixels->count);
   }
 }
 
-// Input gradient: per (image, band, block of input channels), dcol[nci*Kh*Kw, P] = w^T * dy_band,
-// scattered into dx by col2im. Bands two apart never share input rows (see conv2d_tiling), so
-// the even bands run in parallel, then the odd ones; channel blocks write disjoint planes.
-// Pointwise convs skip dcol: dx_band += w^T dy_band directly.
-void conv2d_backward_input_im2col(float* dx, const float* dy, const float* w, const Conv2dShape& s) {
-  conv2d_check(s);
-  const Conv2dTiling t = conv2d_tiling(s, true);
-  const int64_t HoWo = s.Ho() * s.Wo(), HW = s.H * s.W, kk = s.Kh * s.Kw, ckk = s.Ci * kk;
-  const int64_t ci_blocks = ceil_div(s.Ci, t.ci_block);
-  const bool pointwise = is_pointwise(s);
-  for (int phase = 0; phase < 2; ++phase) {
-    const int64_t bands = pointwise ? t.bands : (t.bands - phase + 1) / 2;  // bands of this parity
-    const int64_t items = s.N * bands * ci_blocks;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
-    for (int64_t it = 0; it < items; ++it) {
-      const int64_t cb = it % ci_blocks, nb = it / ci_blocks;
-      const int64_t band = pointwise ? nb % bands : 2 * (nb % bands) + phase;
-      const Band bd = band_of(s, t, nb / bands, band);
-      const int64_t P = bd.pixels(s.Wo()), ci0 = cb * t.ci_block, nci = std::min(t.ci_block, s.Ci - ci0);
-      const float* dyb = dy + bd.n * s.Co * HoWo + bd.oh0 * s.Wo();
-      float* dx_n = dx + bd.n * s.Ci * HW;
-      if (pointwise) {
-        gemm(dx_n + ci0 * HW + bd.oh0 * s.W, w + ci0, dyb,
-             {.M = nci, .N = P, .K = s.Co, .trans_a = true, .beta = 1.0f, .lda = ckk, .ldb = HoWo, .ldc = HW});
-        continue;
-      }
-      Arena& arena = thread_arena();
-      Arena::Scope scope(arena);
-      float* dcol = arena.alloc<float>(static_cast<size_t>(nci * kk * P));
-      gemm(dcol, w + ci0 * kk, dyb, {.M = nci * kk, .N = P, .K = s.Co, .trans_a = true, .lda = ckk, .ldb = HoWo});
-      col2im_band(dx_n, dcol, s, bd.oh0, bd.oh1, ci0, nci);
-    }
-    if (pointwise) break;
-  }
+ConvAlgo conv2d_auto_algo(const Conv2dShape& s, const ConvInput& in) {
+  if (!in.pixels && winograd_applicable(s) && s.N * s.H * s.W >= kWinogradMinPixels &&
+      s.Ci >= kWinogradMinChannels && s.Co >= kWinogradMinChannels)
+    return ConvAlgo::Winograd4;
+  return ConvAlgo::Im2col;
 }
 
-// Weight gradient: dw[co, ckk] = sum over bands of dy_band[co, P] * col[ckk, P]^T. The bands
-// (all images, in order) are cut into t.groups contiguous runs; each (run, block of output
-// channels) accumulates its own partial, and the partials are added in run order: a fixed
-// order, whatever the thread count. One run accumulates straight into dw.
-void conv2d_backward_weight_im2col(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s) {
-  conv2d_check(s);
-  const Conv2dTiling t = conv2d_tiling(s);
-  const int64_t HoWo = s.Ho() * s.Wo(), ckk = s.Ci * s.Kh * s.Kw, wsize = s.Co * ckk;
-  const int64_t co_blocks = ceil_div(s.Co, t.co_block), G = t.groups, total = s.N * t.bands;
+bool conv2d_algo_applies(ConvAlgo algo, const Conv2dShape& s, const ConvInput& in) {
+  return !is_winograd(algo) || (winograd_applicable(s) && !in.pixels);
+}
+
+void conv2d_forward(float* y, const ConvInput& in, const float* w, const float* b, const Conv2dShape& s,
+                    ConvAlgo algo) {
+  const ConvAlgo a = resolve(algo, s, in, true, "conv2d_forward");
+  const ConvInputPreop pre = kernel_preop(in);
+  const int64_t ca = in.head_channels;
+  if (in.pixels) {
+    const ConvPixels& p = *in.pixels;
+    if (a == ConvAlgo::Reference) conv2d_at_forward_reference(y, in.head, in.x, ca, w, b, p.rc, p.count, s, pre);
+    else conv2d_at_forward(y, in.head, in.x, ca, w, b, p.rc, p.count, s, pre);
+    return;
+  }
+  if (is_winograd(a)) return winograd_conv3x3_forward(y, in.head, in.x, ca, w, b, s, tile_of(a), pre);
   Arena& arena = thread_arena();
-  Arena::Scope outer(arena);
-  float* partial = G > 1 ? arena.alloc<float>(static_cast<size_t>(G * wsize)) : nullptr;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
-  for (int64_t it = 0; it < G * co_blocks; ++it) {
-    const int64_t g = it / co_blocks, cb = it % co_blocks;
-    const int64_t co0 = cb * t.co_block, nco = std::min(t.co_block, s.Co - co0);
-    float* dst = (G > 1 ? partial + g * wsize : dw) + co0 * ckk;
-    float beta = G > 1 ? 0.0f : 1.0f;
-    Arena& ta = thread_arena();
-    for (int64_t i = g * total / G; i < (g + 1) * total / G; ++i) {
-      const Band bd = band_of(s, t, i / t.bands, i % t.bands);
-      const int64_t P = bd.pixels(s.Wo());
-      Arena::Scope scope(ta);
-      float* scratch = is_pointwise(s) ? nullptr : ta.alloc<float>(static_cast<size_t>(ckk * P));
-      int64_t ld = 0;
-      const float* col = band_columns(scratch, ld, x, s, bd);
-      const float* dyb = dy + (bd.n * s.Co + co0) * HoWo + bd.oh0 * s.Wo();
-      gemm(dst, dyb, col, {.M = nco, .N = ckk, .K = P, .trans_b = true, .beta = beta, .lda = HoWo, .ldb = ld});
-      beta = 1.0f;
-    }
-  }
-  if (G > 1) add_partials_in_order(dw, partial, G, wsize);
-  if (db) add_channel_sums(db, dy, s.N, s.Co, HoWo);
-}
-
-// ---- dispatch ------------------------------------------------------------------------------
-
-void conv2d_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s) {
-  conv2d_check(s);
-  if (use_winograd(s)) winograd_conv3x3_forward(y, x, w, b, s, 4);
+  Arena::Scope scope(arena);
+  const float* x = whole_input(in, s, arena);
+  if (a == ConvAlgo::Reference) conv2d_forward_reference(y, x, w, b, s);
   else conv2d_forward_im2col(y, x, w, b, s);
 }
 
-void conv2d_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s) {
-  conv2d_check(s);
-  if (use_winograd(s)) winograd_conv3x3_backward_input(dx, dy, w, s, 4);
-  else conv2d_backward_input_im2col(dx, dy, w, s);
-}
-
-void conv2d_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s) {
-  conv2d_check(s);
-  if (use_winograd(s)) winograd_conv3x3_backward_weight(dw, db, dy, x, s, 4);
-  else conv2d_backward_weight_im2col(dw, db, dy, x, s);
-}
-
-// ---- references: direct loops, double accumulation ---------------------------------------
-
-void conv2d_forward_reference(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s) {
-  conv2d_check(s);
-  const int64_t Ho = s.Ho(), Wo = s.Wo();
-  for (int64_t n = 0; n < s.N; ++n)
-    for (int64_t co = 0; co < s.Co; ++co)
-      for (int64_t oh = 0; oh < Ho; ++oh)
-        for (int64_t ow = 0; ow < Wo; ++ow) {
-          double acc = b ? b[co] : 0.0;
-          for (int64_t ci = 0; ci < s.Ci; ++ci)
-            for (int64_t kh = 0; kh < s.Kh; ++kh) {
-              const int64_t ih = oh * s.stride_h - s.pad_h + kh;
-              if (ih < 0 || ih >= s.H) continue;
-              for (int64_t kw = 0; kw < s.Kw; ++kw) {
-                const int64_t iw = ow * s.stride_w - s.pad_w + kw;
-                if (iw < 0 || iw >= s.W) continue;
-                acc += static_cast<double>(w[((co * s.Ci + ci) * s.Kh + kh) * s.Kw + kw]) *
-                       x[((n * s.Ci + ci) * s.H + ih) * s.W + iw];
-              }
-            }
-          y[((n * s.Co + co) * Ho + oh) * Wo + ow] = static_cast<float>(acc);
-        }
-}
-
-// Gathers, for each input pixel, the output pixels whose window covers it (an independent
-// formulation from the fast kernel's scatter).
-void conv2d_backward_input_reference(float* dx, const float* dy, const float* w, const Conv2dShape& s) {
-  conv2d_check(s);
-  const int64_t Ho = s.Ho(), Wo = s.Wo();
-  for (int64_t n = 0; n < s.N; ++n)
-    for (int64_t ci = 0; ci < s.Ci; ++ci)
-      for (int64_t ih = 0; ih < s.H; ++ih)
-        for (int64_t iw = 0; iw < s.W; ++iw) {
-          double acc = 0.0;
-          for (int64_t kh = 0; kh < s.Kh; ++kh) {
-            const int64_t th = ih + s.pad_h - kh;  // = oh * stride_h
-            if (th < 0 || th % s.stride_h || th / s.stride_h >= Ho) continue;
-            for (int64_t kw = 0; kw < s.Kw; ++kw) {
-              const int64_t tw = iw + s.pad_w - kw;
-              if (tw < 0 || tw % s.stride_w || tw / s.stride_w >= Wo) continue;
-              const int64_t oh = th / s.stride_h, ow = tw / s.stride_w;
-              for (int64_t co = 0; co < s.Co; ++co)
-                acc += static_cast<double>(w[((co * s.Ci + ci) * s.Kh + kh) * s.Kw + kw]) *
-                       dy[((n * s.Co + co) * Ho + oh) * Wo + ow];
-            }
-          }
-          float& d = dx[((n * s.Ci + ci) * s.H + ih) * s.W + iw];
-          d = static_cast<float>(d + acc);
-        }
-}
-
-void conv2d_backward_weight_reference(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s) {
-  conv2d_check(s);
-  const int64_t Ho = s.Ho(), Wo = s.Wo();
-  for (int64_t co = 0; co < s.Co; ++co) {
-    for (int64_t ci = 0; ci < s.Ci; ++ci)
-      for (int64_t kh = 0; kh < s.Kh; ++kh)
-        for (int64_t kw = 0; kw < s.Kw; ++kw) {
-          double acc = 0.0;
-          for (int64_t n = 0; n < s.N; ++n)
-            for (int64_t oh = 0; oh < Ho; ++oh) {
-              const int64_t ih = oh * s.stride_h - s.pad_h + kh;
-              if (ih < 0 || ih >= s.H) continue;
-              for (int64_t ow = 0; ow < Wo; ++ow) {
-                const int64_t iw = ow * s.stride_w - s.pad_w + kw;
-                if (iw < 0 || iw >= s.W) continue;
-                acc += static_cast<double>(dy[((n * s.Co + co) * Ho + oh) * Wo + ow]) *
-                       x[((n * s.Ci + ci) * s.H + ih) * s.W + iw];
-              }
-            }
-          float& d = dw[((co * s.Ci + ci) * s.Kh + kh) * s.Kw + kw];
-          d = static_cast<float>(d + acc);
-        }
-    if (db) {
-      double acc = 0.0;
-      for (int64_t n = 0; n < s.N; ++n)
-        for (int64_t p = 0; p < Ho * Wo; ++p) acc += dy[(n * s.Co + co) * Ho * Wo + p];
-      db[co] = static_cast<float>(db[co] + acc);
-    }
+void conv2d_backward_input(const ConvInputGrad& dx, const float* dy, const float* w, const ConvInput& in,
+                           const Conv2dShape& s, ConvAlgo algo) {
+  const ConvAlgo a = resolve(algo, s, in, false, "conv2d_backward_input");
+  const int64_t ca = in.head_channels;
+  if (in.pixels) {
+    const ConvPixels& p = *in.pixels;
+    if (a == ConvAlgo::Reference) conv2d_at_backward_input_reference(dx.head, dx.x, ca, dy, w, p.rc, p.count, s);
+    else conv2d_at_backward_input(dx.head, dx.x, ca, dy, w, p.rc, p.count, s);
+    return;
   }
+  if (is_winograd(a)) return winograd_conv3x3_backward_input(dx.head, dx.x, ca, dy, w, s, tile_of(a));
+  auto run = [&](float* d) {
+    if (a == ConvAlgo::Reference) conv2d_backward_input_reference(d, dy, w, s);
+    else conv2d_backward_input_im2col(d, dy, w, s);
+  };
+  if (ca == 0) {
+    if (dx.x) run(dx.x);
+    return;
+  }
+  // Two parts: the gradient of the stacked input in scratch, then added into each part.
+  Arena& arena = thread_arena();
+  Arena::Scope scope(arena);
+  float* d = arena.alloc<float>(static_cast<size_t>(s.x_numel()));
+  std::memset(d, 0, sizeof(float) * static_cast<size_t>(s.x_numel()));
+  run(d);
+  const int64_t HW = s.H * s.W, cb = s.Ci - ca;
+  for (int64_t n = 0; n < s.N; ++n) {
+    const float* src = d + n * s.Ci * HW;
+    if (dx.head)
+      for (int64_t i = 0; i < ca * HW; ++i) dx.head[n * ca * HW + i] += src[i];
+    if (dx.x)
+      for (int64_t i = 0; i < cb * HW; ++i) dx.x[n * cb * HW + i] += src[ca * HW + i];
+  }
+}
+
+void conv2d_backward_weight(float* dw, float* db, const float* dy, const ConvInput& in, const Conv2dShape& s,
+                            ConvAlgo algo) {
+  const ConvAlgo a = resolve(algo, s, in, true, "conv2d_backward_weight");
+  const ConvInputPreop pre = kernel_preop(in);
+  const int64_t ca = in.head_channels;
+  if (in.pixels) {
+    const ConvPixels& p = *in.pixels;
+    if (a == ConvAlgo::Reference)
+      conv2d_at_backward_weight_reference(dw, db, dy, in.head, in.x, ca, p.rc, p.count, s, pre);
+    else conv2d_at_backward_weight(dw, db, dy, in.head, in.x, ca, p.rc, p.count, s, pre);
+    return;
+  }
+  if (is_winograd(a)) return winograd_conv3x3_backward_weight(dw, db, dy, in.head, in.x, ca, s, tile_of(a), pre);
+  Arena& arena = thread_arena();
+  Arena::Scope scope(arena);
+  const float* x = whole_input(in, s, arena);
+  if (a == ConvAlgo::Reference) conv2d_backward_weight_reference(dw, db, dy, x, s);
+  else conv2d_backward_weight_im2col(dw, db, dy, x, s);
 }
 
 }  // namespace comac::kernels

@@ -1,75 +1,78 @@
-// Dense 2-D convolution on NCHW float32 (dilation 1, groups 1):
+// Dense 2-D convolution on NCHW float32 (dilation 1, groups 1), every variant behind one entry:
 //   y[n, co, oh, ow] = b[co] + sum_{ci, kh, kw} w[co, ci, kh, kw] * x[n, ci, oh*sh - ph + kh, ow*sw - pw + kw]
-// with x read as zero outside [0, H) x [0, W).
-//   x [N, Ci, H, W], w [Co, Ci, Kh, Kw], b [Co] (may be null), y [N, Co, Ho, Wo],
-//   Ho = (H + 2 ph - Kh) / sh + 1, Wo = (W + 2 pw - Kw) / sw + 1.
+// with x read as zero outside [0, H) x [0, W); w [Co, Ci, Kh, Kw], b [Co] (may be null), shapes
+// in kernels/conv_shape.h.
 //
-// Fast path: im2col over bands of output rows, one Eigen GEMM per band (serial, inside an
-// OpenMP loop over bands). The tiling depends on the shape only, never on the thread count,
-// and every reduction runs in a fixed order, so results are bit-identical at any thread count.
-// Scratch comes from the calling threads' arenas. Each fast kernel has a plain reference
-// (direct loops, double accumulation) beside it.
+// The input x is described by a ConvInput: one tensor, or two stacked along the channels,
+// x = [head; x] (the decoder's conv(concat(skip, up)) without keeping the concatenation); an
+// optional BN + ReLU pre-op on the x part, read as max(x * scale + shift, 0) (the batch norm's
+// output is never stored; input gradients are then with respect to the pre-op outputs); an
+// optional pixel list, y evaluated at those M pixels only, y [M, Co] (N = 1, stride 1: the
+// UNet's last conv, read out at the LiDAR points).
+//
+// ConvAlgo picks the implementation; every one gives the same values up to float rounding and
+// the same bits at any thread count:
+//   Im2col     im2col + GEMM over bands of output rows (kernels/conv2d_im2col.h); with a
+//              pixel list, the pixels gathered into im2col rows (kernels/conv2d_at.h). Two
+//              parts or a pre-op: the full-map path stacks them in arena scratch first.
+//   Winograd4  F(4x4, 3x3), Winograd2 F(2x2, 3x3) (kernels/winograd.h): 3x3, stride 1,
+//              padding 1, whole maps; reads the parts and applies the pre-op in place.
+//   Reference  direct loops, double accumulation (the tests' oracle).
+//   Auto       Winograd4 for 3x3 stride-1 pad-1 convs with at least 1024 output pixels and 16
+//              channels each way, else Im2col (conv2d_auto_algo says which).
 #pragma once
 #include <cstdint>
-#include <string>
+#include <optional>
+
+#include "kernels/conv_shape.h"
 
 namespace comac::kernels {
 
-struct Conv2dShape {
-  int64_t N = 1, Ci = 1, H = 1, W = 1;
-  int64_t Co = 1, Kh = 1, Kw = 1;
-  int64_t stride_h = 1, stride_w = 1, pad_h = 0, pad_w = 0;
+enum class ConvAlgo { Auto, Im2col, Winograd4, Winograd2, Reference };
+const char* conv_algo_name(ConvAlgo a);  // "auto", "im2col", "winograd4", "winograd2", "reference"
 
-  int64_t Ho() const { return (H + 2 * pad_h - Kh) / stride_h + 1; }
-  int64_t Wo() const { return (W + 2 * pad_w - Kw) / stride_w + 1; }
-  int64_t x_numel() const { return N * Ci * H * W; }
-  int64_t w_numel() const { return Co * Ci * Kh * Kw; }
-  int64_t y_numel() const { return N * Co * Ho() * Wo(); }
-  double flops() const { return 2.0 * N * Co * Ho() * Wo() * Ci * Kh * Kw; }  // multiply-adds x 2
-  std::string str() const;  // "x[1,64,151,240] w[64,64,3,3] stride 1x1 pad 1x1"
-};
-// An input pre-op: channels c >= first read as max(x * scale[c - first] + shift[c - first], 0)
-// (scale null: none). Used by the concatenated-input convs (kernels/conv2d_cat.h).
-struct ConvInputPreop {
+// Per-channel scale and shift of a folded batch norm (kernels/bn_relu.h bn_relu_scale_shift),
+// one value per channel of the x part.
+struct BnReluPreop {
   const float* scale = nullptr;
   const float* shift = nullptr;
-  int64_t first = 0;
 };
-// Throws comac::Error naming the shape when a size or stride is not positive, a padding is
-// negative, or the output would be empty (kernel larger than the padded input).
-void conv2d_check(const Conv2dShape& s);
-
-// y = conv(x, w) + b  (overwrites y)
-void conv2d_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s);
-// dx += conv^T(dy, w)
-void conv2d_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s);
-// dw += dy (x) x, db += sum of dy over n, oh, ow (db may be null)
-void conv2d_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s);
-
-// True when the three kernels above run Winograd F(4x4, 3x3) (kernels/winograd.h) for this
-// shape: 3x3, stride 1, padding 1, at least 1024 output pixels, 16 channels each way.
-bool conv2d_uses_winograd(const Conv2dShape& s);
-
-// The im2col + GEMM paths (what the two above run for shapes where Winograd does not pay).
-void conv2d_forward_im2col(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s);
-void conv2d_backward_input_im2col(float* dx, const float* dy, const float* w, const Conv2dShape& s);
-void conv2d_backward_weight_im2col(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s);
-
-// Plain references: direct loops, double accumulation.
-void conv2d_forward_reference(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s);
-void conv2d_backward_input_reference(float* dx, const float* dy, const float* w, const Conv2dShape& s);
-void conv2d_backward_weight_reference(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s);
-
-// The blocking the fast kernels use (exposed so that tests sweep sizes around its edges).
-struct Conv2dTiling {
-  int64_t rows = 1;        // output rows per band
-  int64_t bands = 1;       // bands per image
-  int64_t co_block = 1;    // output channels per forward / weight-gradient work item
-  int64_t ci_block = 1;    // input channels per input-gradient work item
-  int64_t groups = 1;      // weight gradient: bands are split into this many partial sums
+// Output pixels (row, col) inside [0, H) x [0, W), int32 [count, 2].
+struct ConvPixels {
+  const int32_t* rc = nullptr;
+  int64_t count = 0;
 };
-// input_grad: the tiling of conv2d_backward_input (bands tall enough that bands two apart
-// never touch the same input rows, which lets two phases scatter without races).
-Conv2dTiling conv2d_tiling(const Conv2dShape& s, bool input_grad = false);
+
+struct ConvInput {
+  const float* x = nullptr;          // [N, Ci - head_channels, H, W]
+  const float* head = nullptr;       // [N, head_channels, H, W], stacked before x (unused when 0)
+  int64_t head_channels = 0;         // 0: x is the whole input
+  std::optional<BnReluPreop> preop = std::nullopt;  // on x's channels (the head is read as it is)
+  std::optional<ConvPixels> pixels = std::nullopt;  // y at these pixels only
+};
+// Where the input gradient goes, part by part; a null part is not computed.
+struct ConvInputGrad {
+  float* x = nullptr;
+  float* head = nullptr;
+};
+
+// y = conv(x, w) + b (overwrites y: [N, Co, Ho, Wo], or [M, Co] with a pixel list).
+void conv2d_forward(float* y, const ConvInput& in, const float* w, const float* b, const Conv2dShape& s,
+                    ConvAlgo algo = ConvAlgo::Auto);
+// dx += conv^T(dy, w), per part. `in` is the forward's input: its parts' values are not read,
+// its layout (head_channels, pixels) is.
+void conv2d_backward_input(const ConvInputGrad& dx, const float* dy, const float* w, const ConvInput& in,
+                           const Conv2dShape& s, ConvAlgo algo = ConvAlgo::Auto);
+// dw += dy (x) x, db += sum of dy over n and the output pixels (db may be null).
+void conv2d_backward_weight(float* dw, float* db, const float* dy, const ConvInput& in, const Conv2dShape& s,
+                            ConvAlgo algo = ConvAlgo::Auto);
+
+// The algorithm Auto runs for this shape and input (never Auto).
+ConvAlgo conv2d_auto_algo(const Conv2dShape& s, const ConvInput& in);
+// Whether algo can run this shape and input (Winograd: 3x3 stride-1 pad-1, no pixel list).
+bool conv2d_algo_applies(ConvAlgo algo, const Conv2dShape& s, const ConvInput& in);
+// Throws comac::Error naming the shape (conv2d_check) or the input (split, pre-op, pixel
+// list: N = 1, stride 1, every pixel inside the map) when they do not fit.
+void conv2d_check(const Conv2dShape& s, const ConvInput& in);
 
 }  // namespace comac::kernels

@@ -135,8 +135,7 @@ void conv2d_at_check(const Conv2dShape& s, int64_t ca, const int32_t* pixels, in
   conv2d_check(s);
   COMAC_CHECK(s.N == 1 && s.stride_h == 1 && s.stride_w == 1, "conv2d_at: one image at stride 1, got ", s.str(),
               " with N = ", s.N);
-  COMAC_CHECK(ca >= 0 && ca < s.Ci, "conv2d_at: the first input's ", ca, " channels must split the ", s.Ci,
-              " input channels of ", s.str());
+  conv_parts_check(s, ca, {}, "conv2d_at");
   COMAC_CHECK(M >= 0, "conv2d_at: ", M, " pixels");
   for (int64_t m = 0; m < M; ++m)
     COMAC_CHECK(pixels[2 * m] >= 0 && pixels[2 * m] < s.H && pixels[2 * m + 1] >= 0 && pixels[2 * m + 1] < s.W,

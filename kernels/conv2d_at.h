@@ -1,4 +1,4 @@
-// A stride-1 conv of the channel concatenation [xa; pre(xb)] (as kernels/conv2d_cat.h)
+// A stride-1 conv of the channel concatenation [xa; pre(xb)] (kernels/conv2d.h ConvInput)
 // evaluated at M chosen output pixels only: y[m, co] = b[co] + sum_{ci, kh, kw}
 // w[co, ci, kh, kw] * x[ci, r_m - ph + kh, c_m - pw + kw], x read as zero outside [0, H) x
 // [0, W). The UNet's last conv feeds nothing but the per-point read-out (Net2D), so at a
@@ -13,10 +13,13 @@
 // block. Forward runs blocks over OpenMP; both backward kernels run channel chunks over
 // OpenMP (each chunk owns its input planes and its weight columns, so no partial sums and no
 // races), every reduction in a fixed order: bit-identical at any thread count.
+//
+// Internal: what kernels/conv2d.h runs for a ConvInput with a pixel list (ConvAlgo::Auto /
+// Im2col: the fast path; Reference: the direct loops); callers use conv2d_forward & co.
 #pragma once
 #include <cstdint>
 
-#include "kernels/conv2d.h"
+#include "kernels/conv_shape.h"
 
 namespace comac::kernels {
 

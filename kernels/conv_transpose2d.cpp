@@ -58,15 +58,6 @@ void deinterleave(float* z, const float* y_n, const ConvTranspose2dShape& s, con
 }
 }  // namespace
 
-std::string ConvTranspose2dShape::str() const {
-  return comac::str("x[", N, ",", Ci, ",", H, ",", W, "] w[", Ci, ",", Co, ",2,2]");
-}
-
-void conv_transpose2d_check(const ConvTranspose2dShape& s) {
-  COMAC_CHECK(s.N >= 1 && s.Ci >= 1 && s.H >= 1 && s.W >= 1 && s.Co >= 1,
-              "conv_transpose2d: sizes must be positive: ", s.str());
-}
-
 ConvTranspose2dTiling conv_transpose2d_tiling(const ConvTranspose2dShape& s) {
   ConvTranspose2dTiling t;
   int64_t rows = std::max<int64_t>(1, kTapBudget / (4 * s.Co * s.W));

@@ -5,23 +5,15 @@
 // The four kernel taps never overlap, so the op is four 1x1 GEMMs interleaved: per band of
 // input rows, z[(co, a, b), P] = w^T x_band (one GEMM over the [Ci, 4 Co] weight matrix), then
 // z is interleaved into y. Same threading and determinism rules as conv2d.
+// Its own small family rather than a ConvAlgo of kernels/conv2d.h: a different weight layout
+// and output size, one fast algorithm, and none of conv2d's input variants (stacked parts,
+// pre-op, pixel list) arise for it; it shares the shape header (kernels/conv_shape.h).
 #pragma once
 #include <cstdint>
-#include <string>
+
+#include "kernels/conv_shape.h"
 
 namespace comac::kernels {
-
-struct ConvTranspose2dShape {
-  int64_t N = 1, Ci = 1, H = 1, W = 1, Co = 1;
-  int64_t Ho() const { return 2 * H; }
-  int64_t Wo() const { return 2 * W; }
-  int64_t x_numel() const { return N * Ci * H * W; }
-  int64_t w_numel() const { return Ci * Co * 4; }
-  int64_t y_numel() const { return N * Co * Ho() * Wo(); }
-  double flops() const { return 2.0 * N * H * W * Ci * Co * 4; }
-  std::string str() const;  // "x[1,64,151,240] w[64,64,2,2]"
-};
-void conv_transpose2d_check(const ConvTranspose2dShape& s);
 
 // y = convT(x, w) + bias (overwrites y)
 void conv_transpose2d_forward(float* y, const float* x, const float* w, const float* bias,

@@ -6,7 +6,7 @@
 #pragma once
 #include <cstdint>
 
-#include "kernels/conv2d.h"
+#include "kernels/conv_shape.h"
 
 namespace comac::kernels {
 

@@ -592,51 +592,27 @@ void backward_weight(float* dw, float* db, const float* dy, const Planes<const f
   else winograd_weight_grad_run<2>(dw, dy, x, s);
   if (db) add_channel_sums(db, dy, s.N, s.Co, s.H * s.W);
 }
-void check_split(const Conv2dShape& s, int64_t ca, const ConvInputPreop& pre, const char* where) {
-  COMAC_CHECK(ca >= 0 && ca < s.Ci, where, ": the first input's ", ca, " channels must split the ", s.Ci,
-              " input channels of ", s.str());
-  COMAC_CHECK(!pre.scale || (pre.shift && pre.first >= 0 && pre.first < s.Ci), where, ": input pre-op from channel ",
-              pre.first, " of ", s.Ci, " (scale and shift both given)");
-}
 }  // namespace
 
-void winograd_conv3x3_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s,
-                              int tile_m) {
+void winograd_conv3x3_forward(float* y, const float* xa, const float* xb, int64_t ca, const float* w, const float* b,
+                              const Conv2dShape& s, int tile_m, const ConvInputPreop& pre) {
   check_winograd(s, tile_m, "winograd_conv3x3_forward");
-  const int64_t HW = s.H * s.W;
-  forward(whole(y, s.Co, HW), whole(x, s.Ci, HW), w, b, s, tile_m);
-}
-
-void winograd_conv3x3_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s, int tile_m) {
-  check_winograd(s, tile_m, "winograd_conv3x3_backward_input");
-  backward_input(whole(dx, s.Ci, s.H * s.W), dy, w, s, tile_m);
-}
-
-void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s,
-                                      int tile_m) {
-  check_winograd(s, tile_m, "winograd_conv3x3_backward_weight");
-  backward_weight(dw, db, dy, whole(x, s.Ci, s.H * s.W), s, tile_m);
-}
-
-void winograd_conv3x3_forward_cat(float* y, const float* xa, const float* xb, int64_t ca, const float* w,
-                                  const float* b, const Conv2dShape& s, int tile_m, const ConvInputPreop& pre) {
-  check_winograd(s, tile_m, "winograd_conv3x3_forward_cat");
-  check_split(s, ca, pre, "winograd_conv3x3_forward_cat");
+  conv_parts_check(s, ca, pre, "winograd_conv3x3_forward");
   const int64_t HW = s.H * s.W;
   forward(whole(y, s.Co, HW), {xa, xb, ca, s.Ci - ca, HW, pre}, w, b, s, tile_m);
 }
 
-void winograd_conv3x3_backward_input_cat(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
-                                         const Conv2dShape& s, int tile_m) {
-  check_winograd(s, tile_m, "winograd_conv3x3_backward_input_cat");
-  check_split(s, ca, {}, "winograd_conv3x3_backward_input_cat");
+void winograd_conv3x3_backward_input(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
+                                     const Conv2dShape& s, int tile_m) {
+  check_winograd(s, tile_m, "winograd_conv3x3_backward_input");
+  conv_parts_check(s, ca, {}, "winograd_conv3x3_backward_input");
   backward_input({dxa, dxb, ca, s.Ci - ca, s.H * s.W}, dy, w, s, tile_m);
 }
 
-void winograd_conv3x3_backward_weight_cat(float* dw, float* db, const float* dy, const float* xa, const float* xb,
-                                          int64_t ca, const Conv2dShape& s, int tile_m, const ConvInputPreop& pre) {
-  check_winograd(s, tile_m, "winograd_conv3x3_backward_weight_cat");
-  check_split(s, ca, pre, "winograd_conv3x3_backward_weight_cat");
+void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, const float* xa, const float* xb,
+                                      int64_t ca, const Conv2dShape& s, int tile_m, const ConvInputPreop& pre) {
+  check_winograd(s, tile_m, "winograd_conv3x3_backward_weight");
+  conv_parts_check(s, ca, pre, "winograd_conv3x3_backward_weight");
   backward_weight(dw, db, dy, {xa, xb, ca, s.Ci - ca, s.H * s.W, pre}, s, tile_m);
 }
 

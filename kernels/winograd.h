@@ -15,44 +15,36 @@
 // The input gradient of a stride-1 3x3 conv is the same conv of dy with the kernel rotated by
 // 180 degrees and its channel axes swapped; winograd_conv3x3_backward_input runs it so. The
 // weight gradient uses the adjoint transforms (A on dy tiles, G^T back to the filter).
+// Internal: one of the algorithms behind kernels/conv2d.h (ConvAlgo::Winograd4 / Winograd2,
+// and what ConvAlgo::Auto picks for the large 3x3 convs); callers use conv2d_forward & co.
 #pragma once
 #include <cstdint>
 
-#include "kernels/conv2d.h"
+#include "kernels/conv_shape.h"
 
 namespace comac::kernels {
 
 // 3x3 kernel, stride 1, padding 1 (any N, channels and image size).
 bool winograd_applicable(const Conv2dShape& s);
 
-// y = conv(x, w) + b (b may be null); shapes as conv2d_forward. tile_m is 2 or 4.
-void winograd_conv3x3_forward(float* y, const float* x, const float* w, const float* b, const Conv2dShape& s,
-                              int tile_m = 4);
-// dx += conv^T(dy, w); shapes as conv2d_backward_input.
-void winograd_conv3x3_backward_input(float* dx, const float* dy, const float* w, const Conv2dShape& s,
-                                     int tile_m = 4);
+// The input is given as two tensors stacked along the channels, x = [xa; xb] (xa [N, ca, H, W],
+// xb [N, Ci - ca, H, W], 0 <= ca < Ci; xa unused when ca = 0; one tensor is ca = 0): a
+// decoder's conv of concat(skip, up) without building the concatenation. With a pre-op,
+// channels c >= pre.first are read as max(x * scale + shift, 0) (a batch norm + ReLU folded
+// into its consumer: its output is never stored). tile_m is 2 or 4.
 
-// dw += the weight gradient, db += sum of dy per channel (db may be null); shapes as
-// conv2d_backward_weight. dU[k][co][ci] = sum over tiles of (A dy_t A^T)[k][co] (B^T x_t B)[k][ci]
-// as 36 GEMMs over the tiles, then dw += G^T dU G; partial sums per group of tile blocks are
-// added in group order (a fixed order, whatever the thread count).
-void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, const float* x, const Conv2dShape& s,
-                                      int tile_m = 4);
-
-// The same three with the input given as two tensors stacked along the channels, x = [xa; xb]
-// (xa [N, ca, H, W], xb [N, Ci - ca, H, W], 0 <= ca < Ci; xa unused when ca = 0): a decoder's
-// conv of concat(skip, up) without building the concatenation. dxa or dxb may be null (not
-// needed). With a pre-op, channels c >= pre.first are read as max(x * scale + shift, 0) (a
-// batch norm + ReLU folded into its consumer: its output is never stored); the input gradient
-// is then the gradient with respect to those pre-op outputs.
-void winograd_conv3x3_forward_cat(float* y, const float* xa, const float* xb, int64_t ca, const float* w,
-                                  const float* b, const Conv2dShape& s, int tile_m = 4,
-                                  const ConvInputPreop& pre = {});
-void winograd_conv3x3_backward_input_cat(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
-                                         const Conv2dShape& s, int tile_m = 4);
-void winograd_conv3x3_backward_weight_cat(float* dw, float* db, const float* dy, const float* xa, const float* xb,
-                                          int64_t ca, const Conv2dShape& s, int tile_m = 4,
-                                          const ConvInputPreop& pre = {});
+// y = conv(x, w) + b (b may be null); shapes as kernels/conv2d.h.
+void winograd_conv3x3_forward(float* y, const float* xa, const float* xb, int64_t ca, const float* w, const float* b,
+                              const Conv2dShape& s, int tile_m, const ConvInputPreop& pre = {});
+// dxa += ..., dxb += ... (either may be null): conv^T(dy, w), with respect to the pre-op outputs.
+void winograd_conv3x3_backward_input(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
+                                     const Conv2dShape& s, int tile_m);
+// dw += the weight gradient, db += sum of dy per channel (db may be null).
+// dU[k][co][ci] = sum over tiles of (A dy_t A^T)[k][co] (B^T x_t B)[k][ci] as 36 GEMMs over
+// the tiles, then dw += G^T dU G; partial sums per group of tile blocks are added in group
+// order (a fixed order, whatever the thread count).
+void winograd_conv3x3_backward_weight(float* dw, float* db, const float* dy, const float* xa, const float* xb,
+                                      int64_t ca, const Conv2dShape& s, int tile_m, const ConvInputPreop& pre = {});
 
 // The blocking (exposed so that tests sweep sizes around its edges).
 struct WinogradTiling {

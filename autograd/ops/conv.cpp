@@ -2,7 +2,6 @@
 
 #include "autograd/tape.h"
 #include "kernels/conv2d.h"
-#include "kernels/conv2d_cat.h"
 #include "kernels/conv_common.h"
 #include "kernels/conv_transpose2d.h"
 
@@ -33,12 +32,14 @@ Var conv2d(const Var& x, const Var& w, const Var& b, int64_t stride, int64_t pad
                          .pad_h = pad, .pad_w = pad};
   k::conv2d_check(s);
   Tensor y = Tensor::empty({s.N, s.Co, s.Ho(), s.Wo()});
-  k::conv2d_forward(y.data(), x.value().data(), w.value().data(), data_or_null(b), s);
+  k::conv2d_forward(y.data(), {.x = x.value().data()}, w.value().data(), data_or_null(b), s);
   return make_result(conv2d_op_name(s), std::move(y), needs_grad({&x, &w, &b}), [x, w, b, s](Node* out) {
-    if (x.requires_grad()) k::conv2d_backward_input(x.grad_buffer().data(), out->grad.data(), w.value().data(), s);
+    const k::ConvInput in{.x = x.value().data()};
+    if (x.requires_grad())
+      k::conv2d_backward_input({.x = x.grad_buffer().data()}, out->grad.data(), w.value().data(), in, s);
     float* db = b.requires_grad() ? b.grad_buffer().data() : nullptr;
     if (w.requires_grad())
-      k::conv2d_backward_weight(w.grad_buffer().data(), db, out->grad.data(), x.value().data(), s);
+      k::conv2d_backward_weight(w.grad_buffer().data(), db, out->grad.data(), in, s);
     else if (db)  // frozen weight, trainable bias
       k::add_channel_sums(db, out->grad.data(), s.N, s.Co, s.Ho() * s.Wo());
   });
@@ -59,17 +60,17 @@ Var conv2d_concat(const Var& a, const Var& b, const Var& w, const Var& bias, int
                          .pad_h = pad, .pad_w = pad};
   k::conv2d_check(s);
   Tensor y = Tensor::empty({s.N, s.Co, s.Ho(), s.Wo()});
-  k::conv2d_forward_cat(y.data(), a.value().data(), b.value().data(), ca, w.value().data(), data_or_null(bias), s);
+  const k::ConvInput in{.x = b.value().data(), .head = a.value().data(), .head_channels = ca};
+  k::conv2d_forward(y.data(), in, w.value().data(), data_or_null(bias), s);
   return make_result(conv2d_op_name(s), std::move(y), needs_grad({&a, &b, &w, &bias}),
-                     [a, b, w, bias, s, ca](Node* out) {
+                     [a, b, w, bias, s, in](Node* out) {
                        if (a.requires_grad() || b.requires_grad())
-                         k::conv2d_backward_input_cat(a.requires_grad() ? a.grad_buffer().data() : nullptr,
-                                                      b.requires_grad() ? b.grad_buffer().data() : nullptr, ca,
-                                                      out->grad.data(), w.value().data(), s);
+                         k::conv2d_backward_input({.x = b.requires_grad() ? b.grad_buffer().data() : nullptr,
+                                                   .head = a.requires_grad() ? a.grad_buffer().data() : nullptr},
+                                                  out->grad.data(), w.value().data(), in, s);
                        float* db = bias.requires_grad() ? bias.grad_buffer().data() : nullptr;
                        if (w.requires_grad())
-                         k::conv2d_backward_weight_cat(w.grad_buffer().data(), db, out->grad.data(),
-                                                       a.value().data(), b.value().data(), ca, s);
+                         k::conv2d_backward_weight(w.grad_buffer().data(), db, out->grad.data(), in, s);
                        else if (db)
                          k::add_channel_sums(db, out->grad.data(), s.N, s.Co, s.Ho() * s.Wo());
                      });

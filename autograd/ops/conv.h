@@ -10,7 +10,7 @@ namespace comac::ag {
 // x [N, Ci, H, W], w [Co, Ci, Kh, Kw], b [Co] or undefined -> [N, Co, Ho, Wo] with
 // Ho = (H + 2 pad - Kh) / stride + 1 (same stride and padding along both axes, dilation 1).
 Var conv2d(const Var& x, const Var& w, const Var& b, int64_t stride = 1, int64_t pad = 0);
-// conv2d(concat(a, b), w, b) without the concatenated tensor (kernels/conv2d_cat.h): a [N, Ca,
+// conv2d(concat(a, b), w, b) without the concatenated tensor (kernels/conv2d.h ConvInput): a [N, Ca,
 // H, W] and b [N, Cb, H, W] stacked along the channels, w [Co, Ca + Cb, Kh, Kw]. The same
 // values and gradients; the training step keeps a and b (which it keeps anyway) instead of
 // their copy.

@@ -5,8 +5,7 @@
 #include "autograd/ops/norm_stats.h"
 #include "autograd/tape.h"
 #include "kernels/bn_relu.h"
-#include "kernels/conv2d_at.h"
-#include "kernels/conv2d_cat.h"
+#include "kernels/conv2d.h"
 #include "kernels/conv_common.h"
 
 namespace comac::ag {
@@ -61,39 +60,49 @@ void bn_input_backward(Tensor& da, const Var& x, const Var& gamma, const Var& be
                                 b.shift.data(), b.d, b.batch_stats);
   if (in_place) x.grad() = da;
 }
-}  // namespace
 
-Var conv2d_bn_relu_input(const Var& skip, const Var& x, const Var& gamma, const Var& beta, Tensor& running_mean,
-                         Tensor& running_var, const BatchNormArgs& args, const Var& w, const Var& bias, int64_t stride,
-                         int64_t pad) {
-  const BnInput bi = bn_input("conv2d_bn_relu_input", skip, x, gamma, beta, running_mean, running_var, args, w, bias);
-  const int64_t ca = bi.ca;
-  const k::Conv2dShape s{.N = x.size(0), .Ci = w.size(1), .H = x.size(2), .W = x.size(3), .Co = w.size(0),
-                         .Kh = w.size(2), .Kw = w.size(3), .stride_h = stride, .stride_w = stride,
-                         .pad_h = pad, .pad_w = pad};
-  k::conv2d_check(s);
-  const k::ConvInputPreop pre{bi.scale.data(), bi.shift.data(), ca};
-  Tensor y = Tensor::empty({s.N, s.Co, s.Ho(), s.Wo()});
-  k::conv2d_forward_cat(y.data(), data_or_null(skip), x.value().data(), ca, w.value().data(), data_or_null(bias), s,
-                        pre);
+// The conv of [skip; relu(bn(x))] through the kernels' input descriptor, over the whole map or
+// (pixels given) at those pixels only; the backward as both ops share it.
+Var conv_of_bn_input(const char* name, const Var& skip, const Var& x, const Var& gamma, const Var& beta,
+                     const BnInput& bi, const Var& w, const Var& bias, const k::Conv2dShape& s,
+                     const IntTensor* pixels) {
+  const IntTensor px = pixels ? *pixels : IntTensor();  // kept alive by the backward's copy
+  k::ConvInput in{.x = x.value().data(), .head = data_or_null(skip), .head_channels = bi.ca,
+                  .preop = k::BnReluPreop{bi.scale.data(), bi.shift.data()}};
+  if (pixels) in.pixels = k::ConvPixels{px.data(), px.size(0)};
+  Tensor y = pixels ? Tensor::empty({px.size(0), s.Co}) : Tensor::empty({s.N, s.Co, s.Ho(), s.Wo()});
+  k::conv2d_forward(y.data(), in, w.value().data(), data_or_null(bias), s);
   return make_result(
-      "conv2d+bn_relu_input", std::move(y), needs_grad({&skip, &x, &gamma, &beta, &w, &bias}),
-      [skip, x, gamma, beta, w, bias, bi, s, ca](Node* out) {
+      name, std::move(y), needs_grad({&skip, &x, &gamma, &beta, &w, &bias}),
+      [skip, x, gamma, beta, w, bias, bi, s, px, in](Node* out) {
         const float* dy = out->grad.data();
-        const k::ConvInputPreop pre{bi.scale.data(), bi.shift.data(), ca};
         float* db = grad_or_null(bias);
         if (w.requires_grad())
-          k::conv2d_backward_weight_cat(w.grad_buffer().data(), db, dy, data_or_null(skip), x.value().data(), ca, s,
-                                        pre);
+          k::conv2d_backward_weight(w.grad_buffer().data(), db, dy, in, s);
+        else if (db && in.pixels)  // frozen weight, trainable bias
+          for (int64_t m = 0; m < px.size(0); ++m)
+            for (int64_t co = 0; co < s.Co; ++co) db[co] += dy[m * s.Co + co];
         else if (db)
           k::add_channel_sums(db, dy, s.N, s.Co, s.Ho() * s.Wo());
         const bool need_x = x.requires_grad() || gamma.requires_grad() || beta.requires_grad();
         float* dskip = grad_or_null(skip);
         if (!need_x && !dskip) return;
         Tensor da = need_x ? Tensor::zeros(x.shape()) : Tensor();
-        k::conv2d_backward_input_cat(dskip, need_x ? da.data() : nullptr, ca, dy, w.value().data(), s);
+        k::conv2d_backward_input({.x = need_x ? da.data() : nullptr, .head = dskip}, dy, w.value().data(), in, s);
         if (need_x) bn_input_backward(da, x, gamma, beta, bi);
       });
+}
+}  // namespace
+
+Var conv2d_bn_relu_input(const Var& skip, const Var& x, const Var& gamma, const Var& beta, Tensor& running_mean,
+                         Tensor& running_var, const BatchNormArgs& args, const Var& w, const Var& bias, int64_t stride,
+                         int64_t pad) {
+  const BnInput bi = bn_input("conv2d_bn_relu_input", skip, x, gamma, beta, running_mean, running_var, args, w, bias);
+  const k::Conv2dShape s{.N = x.size(0), .Ci = w.size(1), .H = x.size(2), .W = x.size(3), .Co = w.size(0),
+                         .Kh = w.size(2), .Kw = w.size(3), .stride_h = stride, .stride_w = stride,
+                         .pad_h = pad, .pad_w = pad};
+  k::conv2d_check(s);
+  return conv_of_bn_input("conv2d+bn_relu_input", skip, x, gamma, beta, bi, w, bias, s, nullptr);
 }
 
 Var conv2d_bn_relu_input_at(const Var& skip, const Var& x, const Var& gamma, const Var& beta, Tensor& running_mean,
@@ -101,37 +110,12 @@ Var conv2d_bn_relu_input_at(const Var& skip, const Var& x, const Var& gamma, con
                             const IntTensor& pixels, int64_t pad) {
   const BnInput bi =
       bn_input("conv2d_bn_relu_input_at", skip, x, gamma, beta, running_mean, running_var, args, w, bias);
-  const int64_t ca = bi.ca;
   COMAC_CHECK(x.size(0) == 1, "conv2d_bn_relu_input_at: one image, got ", x.shape().str());
   check_ndim(pixels, 2, "conv2d_bn_relu_input_at pixels");
   COMAC_CHECK(pixels.size(1) == 2, "conv2d_bn_relu_input_at: pixels ", pixels.shape().str(), ", expected [M, 2]");
   const k::Conv2dShape s{.N = 1, .Ci = w.size(1), .H = x.size(2), .W = x.size(3), .Co = w.size(0), .Kh = w.size(2),
                          .Kw = w.size(3), .pad_h = pad, .pad_w = pad};
-  const int64_t M = pixels.size(0);
-  const k::ConvInputPreop pre{bi.scale.data(), bi.shift.data(), ca};
-  Tensor y = Tensor::empty({M, s.Co});
-  k::conv2d_at_forward(y.data(), data_or_null(skip), x.value().data(), ca, w.value().data(), data_or_null(bias),
-                       pixels.data(), M, s, pre);
-  return make_result(
-      "conv2d_at+bn_relu_input", std::move(y), needs_grad({&skip, &x, &gamma, &beta, &w, &bias}),
-      [skip, x, gamma, beta, w, bias, bi, s, ca, pixels, M](Node* out) {
-        const float* dy = out->grad.data();
-        const k::ConvInputPreop pre{bi.scale.data(), bi.shift.data(), ca};
-        float* db = grad_or_null(bias);
-        if (w.requires_grad())
-          k::conv2d_at_backward_weight(w.grad_buffer().data(), db, dy, data_or_null(skip), x.value().data(), ca,
-                                       pixels.data(), M, s, pre);
-        else if (db)
-          for (int64_t m = 0; m < M; ++m)
-            for (int64_t co = 0; co < s.Co; ++co) db[co] += dy[m * s.Co + co];
-        const bool need_x = x.requires_grad() || gamma.requires_grad() || beta.requires_grad();
-        float* dskip = grad_or_null(skip);
-        if (!need_x && !dskip) return;
-        Tensor da = need_x ? Tensor::zeros(x.shape()) : Tensor();
-        k::conv2d_at_backward_input(dskip, need_x ? da.data() : nullptr, ca, dy, w.value().data(), pixels.data(), M,
-                                    s);
-        if (need_x) bn_input_backward(da, x, gamma, beta, bi);
-      });
+  return conv_of_bn_input("conv2d_at+bn_relu_input", skip, x, gamma, beta, bi, w, bias, s, &pixels);
 }
 
 }  // namespace comac::ag

@@ -100,10 +100,10 @@ void run_conv(benchmark::State& state, const ConvLayer& l, int threads, bool bac
   float* dbias = l.bias ? db.data() : nullptr;
   const double faults0 = minor_faults();
   for (auto _ : state) {
-    conv2d_forward(y.data(), x.data(), w.data(), bias, s);
+    conv2d_forward(y.data(), {.x = x.data()}, w.data(), bias, s);
     if (backward) {
-      conv2d_backward_input(dx.data(), dy.data(), w.data(), s);
-      conv2d_backward_weight(dw.data(), dbias, dy.data(), x.data(), s);
+      conv2d_backward_input({.x = dx.data()}, dy.data(), w.data(), {}, s);
+      conv2d_backward_weight(dw.data(), dbias, dy.data(), {.x = x.data()}, s);
     }
     benchmark::DoNotOptimize(y.data());
     benchmark::DoNotOptimize(dw.data());

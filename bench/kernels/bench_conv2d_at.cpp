@@ -1,13 +1,12 @@
 // UNetResNet34's last conv (concat of two 64-channel maps -> 64, 3x3, on the padded 304x480
 // map, BN + ReLU folded into the second input) evaluated at M LiDAR-point pixels only
-// (kernels/conv2d_at.h) against the same conv over the whole map (conv2d_cat, Winograd), per
+// (kernels/conv2d.h, a pixel list) against the same conv over the whole map (Auto: Winograd), per
 // pass: forward, input gradient, weight gradient; at 1 and 2 threads. Pixels uniformly random
 // (the worst case for locality; real frames come in scan order).
 // Names: BM_Conv2dAt<Pass>/points:<M>/threads:<t>; points:0 is the full-map conv.
 #include <benchmark/benchmark.h>
 
-#include "kernels/conv2d_at.h"
-#include "kernels/conv2d_cat.h"
+#include "kernels/conv2d.h"
 #include "tensor/random.h"
 #include "tensor/tensor.h"
 #include "tensor/threads.h"
@@ -44,29 +43,23 @@ struct Setup {
       px[2 * m + 1] = static_cast<int32_t>(rng.below(kW));
     }
   }
-  ConvInputPreop pre() const { return {sc.data(), sh.data(), kC}; }
+  // [xa; relu(bn(xb))], over the whole map (M = 0) or at the pixels.
+  ConvInput input() const {
+    ConvInput in{.x = xb.data(), .head = xa.data(), .head_channels = kC, .preop = BnReluPreop{sc.data(), sh.data()}};
+    if (M > 0) in.pixels = ConvPixels{px.data(), M};
+    return in;
+  }
 };
 
 void run(benchmark::State& state, int pass) {
   set_num_threads(static_cast<int>(state.range(1)));
   Setup u(state.range(0));
   const Conv2dShape& s = u.s;
+  const ConvInput in = u.input();
   for (auto _ : state) {
-    if (u.M == 0) {
-      if (pass == 0) conv2d_forward_cat(u.y.data(), u.xa.data(), u.xb.data(), kC, u.w.data(), u.b.data(), s, u.pre());
-      if (pass == 1) conv2d_backward_input_cat(u.dxa.data(), u.dxb.data(), kC, u.dy.data(), u.w.data(), s);
-      if (pass == 2)
-        conv2d_backward_weight_cat(u.dw.data(), u.db.data(), u.dy.data(), u.xa.data(), u.xb.data(), kC, s, u.pre());
-    } else {
-      if (pass == 0)
-        conv2d_at_forward(u.y.data(), u.xa.data(), u.xb.data(), kC, u.w.data(), u.b.data(), u.px.data(), u.M, s,
-                          u.pre());
-      if (pass == 1)
-        conv2d_at_backward_input(u.dxa.data(), u.dxb.data(), kC, u.dy.data(), u.w.data(), u.px.data(), u.M, s);
-      if (pass == 2)
-        conv2d_at_backward_weight(u.dw.data(), u.db.data(), u.dy.data(), u.xa.data(), u.xb.data(), kC, u.px.data(),
-                                  u.M, s, u.pre());
-    }
+    if (pass == 0) conv2d_forward(u.y.data(), in, u.w.data(), u.b.data(), s);
+    if (pass == 1) conv2d_backward_input({.x = u.dxb.data(), .head = u.dxa.data()}, u.dy.data(), u.w.data(), in, s);
+    if (pass == 2) conv2d_backward_weight(u.dw.data(), u.db.data(), u.dy.data(), in, s);
     benchmark::ClobberMemory();
   }
   const double px = u.M > 0 ? static_cast<double>(u.M) : static_cast<double>(kH * kW);

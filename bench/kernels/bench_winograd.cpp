@@ -12,7 +12,6 @@
 #include <vector>
 
 #include "kernels/conv2d.h"
-#include "kernels/winograd.h"
 #include "tensor/random.h"
 #include "tensor/tensor.h"
 #include "tensor/threads.h"
@@ -34,6 +33,11 @@ const std::vector<Layer> kLayers = {
     {32, 16, 160, 240, 1},  {32, 16, 80, 120, 1},   {64, 32, 40, 60, 1},    {128, 64, 20, 30, 1},
 };
 
+// The benchmark's algo index (0 im2col, 2 wino2, 4 wino4) as the kernels' ConvAlgo.
+ConvAlgo algo_of(int algo) {
+  return algo == 0 ? ConvAlgo::Im2col : algo == 2 ? ConvAlgo::Winograd2 : ConvAlgo::Winograd4;
+}
+
 Tensor filled(const Shape& s, Rng& rng) {
   Tensor t = Tensor::empty(s);
   for (int64_t i = 0; i < t.numel(); ++i) t[i] = rng.uniform(-1.0f, 1.0f);
@@ -48,14 +52,12 @@ void run_weight_grad(benchmark::State& state, const Layer& l, int algo, int thre
   Tensor x = filled({1, s.Ci, s.H, s.W}, rng), dy = filled({1, s.Co, s.H, s.W}, rng);
   Tensor dw = Tensor::zeros({s.Co, s.Ci, 3, 3}), db = Tensor::zeros({s.Co});
   for (auto _ : state) {
-    if (algo == 0) conv2d_backward_weight_im2col(dw.data(), db.data(), dy.data(), x.data(), s);
-    else winograd_conv3x3_backward_weight(dw.data(), db.data(), dy.data(), x.data(), s, algo);
+    conv2d_backward_weight(dw.data(), db.data(), dy.data(), {.x = x.data()}, s, algo_of(algo));
     benchmark::DoNotOptimize(dw.data());
   }
   Tensor ref = Tensor::zeros(dw.shape()), got = Tensor::zeros(dw.shape());
-  conv2d_backward_weight_im2col(ref.data(), nullptr, dy.data(), x.data(), s);
-  if (algo == 0) conv2d_backward_weight_im2col(got.data(), nullptr, dy.data(), x.data(), s);
-  else winograd_conv3x3_backward_weight(got.data(), nullptr, dy.data(), x.data(), s, algo);
+  conv2d_backward_weight(ref.data(), nullptr, dy.data(), {.x = x.data()}, s, ConvAlgo::Im2col);
+  conv2d_backward_weight(got.data(), nullptr, dy.data(), {.x = x.data()}, s, algo_of(algo));
   double err = 0, mx = 0;
   for (int64_t i = 0; i < ref.numel(); ++i) {
     err = std::max(err, static_cast<double>(std::fabs(got[i] - ref[i])));
@@ -74,26 +76,19 @@ void run(benchmark::State& state, const Layer& l, int algo, bool input_grad, int
   Tensor x = filled({1, s.Ci, s.H, s.W}, rng), w = filled({s.Co, s.Ci, 3, 3}, rng), b = filled({s.Co}, rng);
   Tensor y = Tensor::zeros({1, s.Co, s.H, s.W}), dy = filled(y.shape(), rng), dx = Tensor::zeros(x.shape());
   for (auto _ : state) {
-    if (!input_grad) {
-      if (algo == 0) conv2d_forward_im2col(y.data(), x.data(), w.data(), b.data(), s);
-      else winograd_conv3x3_forward(y.data(), x.data(), w.data(), b.data(), s, algo);
-    } else {
-      if (algo == 0) conv2d_backward_input_im2col(dx.data(), dy.data(), w.data(), s);
-      else winograd_conv3x3_backward_input(dx.data(), dy.data(), w.data(), s, algo);
-    }
+    if (!input_grad) conv2d_forward(y.data(), {.x = x.data()}, w.data(), b.data(), s, algo_of(algo));
+    else conv2d_backward_input({.x = dx.data()}, dy.data(), w.data(), {}, s, algo_of(algo));
     benchmark::DoNotOptimize(y.data());
     benchmark::DoNotOptimize(dx.data());
   }
   // Rounding error against the im2col path, on the same inputs.
   Tensor ref = Tensor::zeros(input_grad ? x.shape() : y.shape()), got = Tensor::zeros(ref.shape());
   if (!input_grad) {
-    conv2d_forward_im2col(ref.data(), x.data(), w.data(), b.data(), s);
-    if (algo == 0) conv2d_forward_im2col(got.data(), x.data(), w.data(), b.data(), s);
-    else winograd_conv3x3_forward(got.data(), x.data(), w.data(), b.data(), s, algo);
+    conv2d_forward(ref.data(), {.x = x.data()}, w.data(), b.data(), s, ConvAlgo::Im2col);
+    conv2d_forward(got.data(), {.x = x.data()}, w.data(), b.data(), s, algo_of(algo));
   } else {
-    conv2d_backward_input_im2col(ref.data(), dy.data(), w.data(), s);
-    if (algo == 0) conv2d_backward_input_im2col(got.data(), dy.data(), w.data(), s);
-    else winograd_conv3x3_backward_input(got.data(), dy.data(), w.data(), s, algo);
+    conv2d_backward_input({.x = ref.data()}, dy.data(), w.data(), {}, s, ConvAlgo::Im2col);
+    conv2d_backward_input({.x = got.data()}, dy.data(), w.data(), {}, s, algo_of(algo));
   }
   double err = 0, mx = 0;
   for (int64_t i = 0; i < ref.numel(); ++i) {

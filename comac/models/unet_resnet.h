@@ -50,7 +50,7 @@ class UNetResNet : public ag::Module {
   // The features at the given pixels of the padded map only ([M, 2] row, col) -> [M, w0]: the
   // same values as gathering forward()'s map there (up to float summation order), but the last
   // conv, full resolution and 2 w0 -> w0 channels (~17% of UNetResNet34's forward FLOPs), runs
-  // at those pixels alone (kernels/conv2d_at.h). What Net2D uses.
+  // at those pixels alone (kernels/conv2d.h, a pixel list). What Net2D uses.
   ag::Var forward_at(const Tensor& image, const IntTensor& pixels);
   const UNetResNetConfig& config() const { return cfg_; }
   // Per-frame dropout draws come from this generator (part of the saved state).

@@ -26,7 +26,7 @@ TEST(Gradcheck, Conv2dConcatSmall) {
 TEST(Gradcheck, Conv2dConcatWinogradBias) {
   Rng rng(4);
   const kernels::Conv2dShape s{.N = 1, .Ci = 32, .H = 32, .W = 33, .Co = 16, .Kh = 3, .Kw = 3, .pad_h = 1, .pad_w = 1};
-  ASSERT_TRUE(kernels::conv2d_uses_winograd(s));
+  ASSERT_EQ(kernels::conv2d_auto_algo(s, {}), kernels::ConvAlgo::Winograd4);
   Tensor a = test::random_tensor({1, 16, 32, 33}, rng), b = test::random_tensor({1, 16, 32, 33}, rng);
   Tensor w = test::random_tensor({16, 32, 3, 3}, rng, -0.1f, 0.1f), bias = test::random_tensor({16}, rng);
   GradcheckResult r = gradcheck([](const std::vector<Var>& v) { return conv2d_concat(v[0], v[1], v[2], v[3], 1, 1); },

@@ -67,7 +67,7 @@ TEST(ConvOps, ForwardMatchesReferenceKernels) {
   const kernels::Conv2dShape s{.N = 2, .Ci = 3, .H = 9, .W = 8, .Co = 5, .Kh = 3, .Kw = 3, .stride_h = 2,
                                .stride_w = 2, .pad_h = 1, .pad_w = 1};
   Tensor r = Tensor::empty(y.shape());
-  kernels::conv2d_forward_reference(r.data(), x.data(), w.data(), b.data(), s);
+  kernels::conv2d_forward(r.data(), {.x = x.data()}, w.data(), b.data(), s, kernels::ConvAlgo::Reference);
   EXPECT_LE(test::max_scaled_error(y.value(), r, 1e-5, 1e-5), 1.0);
 
   Tensor wt = test::random_tensor({3, 4, 2, 2}, rng);

@@ -24,8 +24,9 @@ using namespace comac;
 TEST(UNetResNetSteadyState, WarmFramesMakeNoMalloc) {
   if (!test::malloc_counter_active()) GTEST_SKIP() << "malloc counting is off under AddressSanitizer";
   // The first level must take the Winograd path, or the test would not cover it.
-  ASSERT_TRUE(kernels::conv2d_uses_winograd(
-      {.N = 1, .Ci = 16, .H = 64, .W = 64, .Co = 16, .Kh = 3, .Kw = 3, .pad_h = 1, .pad_w = 1}));
+  ASSERT_EQ(kernels::conv2d_auto_algo(
+                {.N = 1, .Ci = 16, .H = 64, .W = 64, .Co = 16, .Kh = 3, .Kw = 3, .pad_h = 1, .pad_w = 1}, {}),
+            kernels::ConvAlgo::Winograd4);
   Rng rng(1);
   models::UNetResNet net({{16, 32, 64, 128}, {1, 1, 1, 1}, 0.4f}, rng);
   ag::Linear head(16, 5, rng);

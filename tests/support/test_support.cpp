@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -41,6 +42,18 @@ double max_scaled_error(const Tensor& a, const Tensor& b, double atol, double rt
     if (e > worst) worst = e;
   }
   return worst;
+}
+
+double rel_to_max(const Tensor& a, const Tensor& b) {
+  COMAC_CHECK(a.shape() == b.shape(), "rel_to_max: ", a.shape().str(), " vs ", b.shape().str());
+  double e = 0.0, mx = 0.0;
+  for (int64_t i = 0; i < a.numel(); ++i) {
+    const double d = std::fabs(static_cast<double>(a[i]) - b[i]);
+    if (!std::isfinite(d)) return INFINITY;
+    e = std::max(e, d);
+    mx = std::max(mx, std::fabs(static_cast<double>(b[i])));
+  }
+  return e / std::max(mx, 1e-30);
 }
 
 double max_abs_diff(const Tensor& a, const Tensor& b) {

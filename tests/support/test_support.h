@@ -17,6 +17,9 @@ Tensor random_tensor(const Shape& s, Rng& rng, float lo = -1.0f, float hi = 1.0f
 // max |a - b| / (atol + rtol |b|) over all elements (<= 1 means within tolerance); shapes must match.
 double max_scaled_error(const Tensor& a, const Tensor& b, double atol, double rtol);
 double max_abs_diff(const Tensor& a, const Tensor& b);
+// max |a - b| / max |b| (infinite when a holds a NaN or an infinity): an error against the
+// result's scale, for kernels whose rounding is absolute in a transformed domain (Winograd).
+double rel_to_max(const Tensor& a, const Tensor& b);
 bool bitwise_equal(const Tensor& a, const Tensor& b);
 
 // Counts calls of the global operator new in this process (tests that assert a warm loop
