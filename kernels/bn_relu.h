@@ -34,7 +34,7 @@ void bn_relu_backward(float* dx, float* dr, float* dgamma, float* dbeta, const f
 
 // The per-channel scale = gamma * invstd and shift = beta - mean * scale of the apply pass
 // (y = max(x * scale + shift, 0)): a consumer that folds the BN + ReLU into its input reads x
-// with these (kernels/conv2d.h ConvInputPreop) and the output is never stored.
+// with these (kernels/conv2d.h BnReluPreop) and the output is never stored.
 void bn_relu_scale_shift(float* scale, float* shift, const float* mean, const float* invstd, const float* gamma,
                          const float* beta, int64_t channels);
 // bn_relu_backward (no residual) for such an unstored output: the mask y > 0 is recomputed

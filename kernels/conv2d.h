@@ -7,8 +7,8 @@
 // x = [head; x] (the decoder's conv(concat(skip, up)) without keeping the concatenation); an
 // optional BN + ReLU pre-op on the x part, read as max(x * scale + shift, 0) (the batch norm's
 // output is never stored; input gradients are then with respect to the pre-op outputs); an
-// optional pixel list, y evaluated at those M pixels only, y [M, Co] (N = 1, stride 1: the
-// UNet's last conv, read out at the LiDAR points).
+// optional pixel list, y evaluated at those M pixels only, y [M, Co], pixel (r, c) being output
+// (r, c) (N = 1, stride 1: the UNet's last conv, read out at the LiDAR points).
 //
 // ConvAlgo picks the implementation; every one gives the same values up to float rounding and
 // the same bits at any thread count:
