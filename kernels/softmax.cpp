@@ -72,6 +72,20 @@ void softmax_forward(float* p, const float* z, int64_t N, int64_t C) {
   }
 }
 
+void softmax_forward_double_sum(float* p, const float* z, int64_t N, int64_t C) {
+  check_rows(N, C, "softmax_forward_double_sum");
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
+  for (int64_t i = 0; i < N; ++i) {
+    const float* zr = z + i * C;
+    float* pr = p + i * C;
+    float m = zr[0];
+    for (int64_t c = 1; c < C; ++c) m = zr[c] > m ? zr[c] : m;
+    double s = 0.0;
+    for (int64_t c = 0; c < C; ++c) s += (pr[c] = std::exp(zr[c] - m));
+    for (int64_t c = 0; c < C; ++c) pr[c] = static_cast<float>(pr[c] / s);
+  }
+}
+
 void softmax_backward(float* dz, const float* p, const float* dp, int64_t N, int64_t C) {
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {

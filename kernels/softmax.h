@@ -18,6 +18,10 @@ constexpr int32_t kIgnoreIndex = -100;
 // p [N, C] = softmax(z); backward dz += p * (dp - <p, dp>) per row.
 void softmax_forward(float* p, const float* z, int64_t N, int64_t C);
 void softmax_backward(float* dz, const float* p, const float* dp, int64_t N, int64_t C);
+// The same with the row sum and the division in double (one rounding per probability): the
+// probabilities the methods score, fuse, threshold and take as soft targets. The training ops
+// keep the float kernel above; the two differ in the last bits, so neither replaces the other.
+void softmax_forward_double_sum(float* p, const float* z, int64_t N, int64_t C);
 // ls [N, C] = log softmax(z); backward dz += dls - softmax * sum(dls) per row.
 void log_softmax_forward(float* ls, const float* z, int64_t N, int64_t C);
 void log_softmax_backward(float* dz, const float* ls, const float* dls, int64_t N, int64_t C);

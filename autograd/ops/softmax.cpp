@@ -47,6 +47,14 @@ Var softmax(const Var& z) {
   });
 }
 
+Tensor softmax_probabilities(const Tensor& z) {
+  COMAC_CHECK(z.defined() && z.dim() == 2 && z.size(1) >= 1, "softmax_probabilities: logits shape ",
+              z.defined() ? z.shape().str() : std::string("undefined"), ", expected [N, C] with C >= 1");
+  Tensor p = Tensor::empty(z.shape());
+  k::softmax_forward_double_sum(p.data(), z.data(), z.size(0), z.size(1));
+  return p;
+}
+
 Var log_softmax(const Var& z) {
   check_logits(z, "log_softmax");
   const int64_t N = z.size(0), C = z.size(1);

@@ -10,6 +10,9 @@ namespace comac::ag {
 
 Var softmax(const Var& logits);      // [N, C]
 Var log_softmax(const Var& logits);  // [N, C]
+// Probabilities of plain logits [N, C], no tape: what the methods score, fuse and threshold
+// (kernels::softmax_forward_double_sum).
+Tensor softmax_probabilities(const Tensor& logits);
 
 // Cross-entropy against labels [N] (int32), mean over the rows whose label is not
 // ignore_index, weighted as torch.nn.functional.cross_entropy: sum w[y] nll / sum w[y].

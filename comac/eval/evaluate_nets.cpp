@@ -1,5 +1,6 @@
 #include "comac/eval/evaluate_nets.h"
 
+#include "autograd/ops/softmax.h"
 #include "autograd/tape.h"
 
 namespace comac::eval {
@@ -7,8 +8,8 @@ namespace comac::eval {
 FramePrediction predict_frame(models::Net2D* net2d, models::Net3D* net3d, const data::Frame& f) {
   ag::NoGradGuard ng;
   FramePrediction p;
-  if (net2d && f.image.defined()) p.prob2d = softmax_rows(net2d->forward(f.image, f.pixels).logits.value());
-  if (net3d) p.prob3d = softmax_rows(net3d->forward(f.points).logits.value());
+  if (net2d && f.image.defined()) p.prob2d = ag::softmax_probabilities(net2d->forward(f.image, f.pixels).logits.value());
+  if (net3d) p.prob3d = ag::softmax_probabilities(net3d->forward(f.points).logits.value());
   return p;
 }
 

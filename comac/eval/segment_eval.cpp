@@ -21,22 +21,6 @@ IntTensor argmax_rows(const Tensor& x) {
   return out;
 }
 
-Tensor softmax_rows(const Tensor& logits) {
-  check_ndim(logits, 2, "softmax_rows");
-  const int64_t n = logits.size(0), C = logits.size(1);
-  Tensor p = Tensor::empty({n, C});
-  for (int64_t i = 0; i < n; ++i) {
-    const float* r = logits.data() + i * C;
-    float* q = p.data() + i * C;
-    float m = r[0];
-    for (int64_t c = 1; c < C; ++c) m = std::fmax(m, r[c]);
-    double s = 0.0;
-    for (int64_t c = 0; c < C; ++c) s += (q[c] = std::exp(r[c] - m));
-    for (int64_t c = 0; c < C; ++c) q[c] = static_cast<float>(q[c] / s);
-  }
-  return p;
-}
-
 void score_frame(ModalityScores& s, const Tensor& prob2d, const Tensor& prob3d, const IntTensor& labels) {
   const int64_t n = labels.numel();
   if (n == 0) return;

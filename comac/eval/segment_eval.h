@@ -26,8 +26,6 @@ struct SequenceScores {
 
 // Argmax of each row of probabilities or logits [N, C].
 IntTensor argmax_rows(const Tensor& x);
-// Row softmax [N, C] of logits (stable).
-Tensor softmax_rows(const Tensor& logits);
 // Adds one frame: softmax probabilities of each modality [N, C] (either may be undefined:
 // the other alone gives xM), the frame's labels [N].
 void score_frame(ModalityScores& s, const Tensor& prob2d, const Tensor& prob3d, const IntTensor& labels);

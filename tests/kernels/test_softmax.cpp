@@ -239,3 +239,35 @@ TEST(CrossEntropy, BitIdenticalAtOneAndTwoThreads) {
   EXPECT_TRUE(test::bitwise_equal(a.first, b.first));
   EXPECT_TRUE(test::bitwise_equal(a.second, b.second));
 }
+
+// The double-sum variant (what the methods score and fuse) against the double reference: the
+// float exp is its only rounding before the division, so it sits within a few float ulps of
+// the exact softmax; it is the same at any thread count, and a NaN row stays NaN.
+TEST(Softmax, DoubleSumVariantMatchesReference) {
+  Rng rng(7);
+  for (float mag : {5.0f, 1e4f})
+    for (int64_t N : {0, 1, 257, 3000})
+      for (int64_t C : {1, 11, 20}) {
+        const std::string where = str("N ", N, " C ", C, " |z| ", mag);
+        Tensor z = test::random_tensor({N, C}, rng, -mag, mag);
+        Tensor pr = Tensor::empty({N, C});
+        softmax_forward_reference(pr.data(), z.data(), N, C);
+        auto run = [&] {
+          Tensor p = Tensor::empty({N, C});
+          softmax_forward_double_sum(p.data(), z.data(), N, C);
+          return p;
+        };
+        Tensor p1 = test::at_threads(1, run), p2 = test::at_threads(2, run);
+        ASSERT_LE(test::max_scaled_error(p1, pr, 1e-7, 1e-6), 1.0) << where;
+        for (int64_t i = 0; i < p1.numel(); ++i) ASSERT_EQ(p1[i], p2[i]) << where << " element " << i;
+      }
+  Tensor z = Tensor::zeros({2, 3});
+  z[4] = NAN;
+  Tensor p = Tensor::empty({2, 3});
+  softmax_forward_double_sum(p.data(), z.data(), 2, 3);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_FLOAT_EQ(p[c], 1.0f / 3.0f);
+    EXPECT_TRUE(std::isnan(p[3 + c]));
+  }
+  EXPECT_THROW(softmax_forward_double_sum(p.data(), z.data(), 2, 0), Error);
+}

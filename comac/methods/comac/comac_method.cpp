@@ -30,7 +30,7 @@ void renormalize_rows(Tensor& t) { t = normalized(t.reshape({-1, t.size(t.dim() 
 
 // p (probabilities or logits) of a network output.
 Tensor prediction(const Tensor& logits, bool use_logits) {
-  return use_logits ? logits.clone() : eval::softmax_rows(logits);
+  return use_logits ? logits.clone() : ag::softmax_probabilities(logits);
 }
 
 }  // namespace
@@ -117,7 +117,7 @@ ComacMethod::TeacherOut ComacMethod::teacher_out(int m, const data::Frame& f) {
   if (m == k2D && !f.image.defined()) return t;  // no camera: the 2D modality is absent
   const Forwards& fw = fw_[m];
   t.present = true;
-  t.prob = eval::softmax_rows(fw.raw.logits.value());
+  t.prob = ag::softmax_probabilities(fw.raw.logits.value());
   t.p = s_.use_logits ? fw.raw.logits.value().clone() : t.prob;
   // eq. 4 and the mean of the views' normalised features, summed in view order.
   Tensor z_aug;
@@ -201,11 +201,11 @@ FrameResult ComacMethod::step(const data::Frame& f) {
       r.prob3d = t[1].prob;
       break;
     case ComacPredict::Impa:
-      if (t[0].present) r.prob2d = s_.use_logits ? eval::softmax_rows(t[0].p_hat) : t[0].p_hat;
-      r.prob3d = s_.use_logits ? eval::softmax_rows(t[1].p_hat) : t[1].p_hat;
+      if (t[0].present) r.prob2d = s_.use_logits ? ag::softmax_probabilities(t[0].p_hat) : t[0].p_hat;
+      r.prob3d = s_.use_logits ? ag::softmax_probabilities(t[1].p_hat) : t[1].p_hat;
       break;
     case ComacPredict::Xmpf: {
-      Tensor q = s_.use_logits ? eval::softmax_rows(pxm) : pxm;
+      Tensor q = s_.use_logits ? ag::softmax_probabilities(pxm) : pxm;
       if (t[0].present) r.prob2d = q;
       r.prob3d = q;
       break;
@@ -230,7 +230,7 @@ FrameResult ComacMethod::step(const data::Frame& f) {
     IntTensor cls;
     {
       StageTimer::Scope sc(timer_, "queues");
-      probs = eval::softmax_rows(so.logits(m).value());
+      probs = ag::softmax_probabilities(so.logits(m).value());
       kernels::confident_select(idx.data(), counts.data(), probs.data(), n, K_,
                                 {.tau = static_cast<float>(s_.tau_cf), .n_enq = s_.n_enq,
                                  .require_argmax = s_.require_argmax});

@@ -1,6 +1,7 @@
 #include "comac/methods/common/modal_forward.h"
 
 #include "autograd/ops/basic.h"
+#include "autograd/ops/softmax.h"
 #include "autograd/tape.h"
 #include "comac/eval/segment_eval.h"
 
@@ -24,8 +25,8 @@ ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f
 }
 
 void set_probabilities(FrameResult& r, const ModalOutputs& o) {
-  if (o.present[k2D]) r.prob2d = eval::softmax_rows(o.logits(k2D).value());
-  if (o.present[k3D]) r.prob3d = eval::softmax_rows(o.logits(k3D).value());
+  if (o.present[k2D]) r.prob2d = ag::softmax_probabilities(o.logits(k2D).value());
+  if (o.present[k3D]) r.prob3d = ag::softmax_probabilities(o.logits(k3D).value());
 }
 
 FrameResult predict_frame(models::SourceModel& model, const data::Frame& f) {

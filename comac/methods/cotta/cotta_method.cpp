@@ -2,7 +2,6 @@
 
 #include "autograd/ops/softmax.h"
 #include "autograd/tape.h"
-#include "comac/eval/segment_eval.h"
 #include "comac/methods/common/modal_forward.h"
 #include "comac/methods/common/state_io.h"
 #include "comac/methods/common/view_teacher.h"
@@ -39,7 +38,7 @@ Tensor CottaMethod::target_logits(int m, const data::Frame& f) {
   double confidence;
   {
     StageTimer::Scope sc(timer_, "anchor forward");
-    Tensor p = eval::softmax_rows(m == k2D ? anchor_.net2d->forward(f.image, f.pixels).logits.value()
+    Tensor p = ag::softmax_probabilities(m == k2D ? anchor_.net2d->forward(f.image, f.pixels).logits.value()
                                            : anchor_.net3d->forward(f.points).logits.value());
     const int64_t n = p.size(0), C = p.size(1);
     double s = 0.0;
@@ -66,8 +65,8 @@ FrameResult CottaMethod::predict(const data::Frame& f) {
   const int64_t K = ts_.teacher.preset.net2d.classes;
   if (f.num_points() == 0) return empty_result(K);
   FrameResult r;
-  if (f.image.defined()) r.prob2d = eval::softmax_rows(target_logits(k2D, f));
-  r.prob3d = eval::softmax_rows(target_logits(k3D, f));
+  if (f.image.defined()) r.prob2d = ag::softmax_probabilities(target_logits(k2D, f));
+  r.prob3d = ag::softmax_probabilities(target_logits(k3D, f));
   return r;
 }
 

@@ -1,7 +1,7 @@
 #include "comac/methods/lame/lame_method.h"
 
+#include "autograd/ops/softmax.h"
 #include "autograd/tape.h"
-#include "comac/eval/segment_eval.h"
 #include "comac/methods/common/adapted_model.h"
 #include "comac/methods/common/modal_forward.h"
 #include "kernels/normalize.h"
@@ -48,7 +48,7 @@ FrameResult LameMethod::predict(const data::Frame& f) {
   const LameOptions opt{.lambda = static_cast<float>(s_.lambda), .max_steps = static_cast<int>(s_.max_steps)};
   for (int m = 0; m < 2; ++m) {
     if (!o.present[m]) continue;
-    Tensor probs = eval::softmax_rows(o.logits(m).value());
+    Tensor probs = ag::softmax_probabilities(o.logits(m).value());
     Affinity* w = &knn_;
     if (s_.affinity == LameAffinity::Linear) {
       StageTimer::Scope sc(timer_, "affinity");

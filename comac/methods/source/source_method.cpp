@@ -1,7 +1,7 @@
 #include "comac/methods/source/source_method.h"
 
+#include "autograd/ops/softmax.h"
 #include "autograd/tape.h"
-#include "comac/eval/segment_eval.h"
 
 namespace comac::methods {
 
@@ -29,8 +29,8 @@ FrameResult SourceMethod::predict(const data::Frame& f) {
     r.prob3d = Tensor::empty({0, C});
     return r;
   }
-  if (f.image.defined()) r.prob2d = eval::softmax_rows(model_.net2d->forward(f.image, f.pixels).logits.value());
-  r.prob3d = eval::softmax_rows(model_.net3d->forward(f.points).logits.value());
+  if (f.image.defined()) r.prob2d = ag::softmax_probabilities(model_.net2d->forward(f.image, f.pixels).logits.value());
+  r.prob3d = ag::softmax_probabilities(model_.net3d->forward(f.points).logits.value());
   return r;
 }
 

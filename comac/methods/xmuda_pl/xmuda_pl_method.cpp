@@ -3,7 +3,6 @@
 #include "autograd/ops/basic.h"
 #include "autograd/ops/norm.h"
 #include "autograd/ops/softmax.h"
-#include "comac/eval/segment_eval.h"
 
 namespace comac::methods {
 
@@ -57,10 +56,10 @@ void XmudaPlMethod::add_losses(const ModalOutputs& so, ag::Var loss[2]) {
     Tensor target;
     if (x_.xm_heads == XmHeads::Main) {
       imitator = ag::relu(so.logits(m));
-      target = eval::softmax_rows(ag::relu(ag::Var(so.logits(o).value())).value());
+      target = ag::softmax_probabilities(ag::relu(ag::Var(so.logits(o).value())).value());
     } else {
       imitator = own_heads() ? head2_[m]->forward(so.out[m].features) : so.out[m].logits2;
-      target = eval::softmax_rows(so.logits(o).value());
+      target = ag::softmax_probabilities(so.logits(o).value());
     }
     loss[m] = ag::add_scaled(loss[m], ag::kl_div(target, imitator), static_cast<float>(x_.lambda_xm));
   }
