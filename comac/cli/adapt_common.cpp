@@ -138,6 +138,13 @@ methods::RunResult run_with_progress(
   return r;
 }
 
+std::vector<eval::TableRow> table_rows(const std::vector<methods::RunResult>& rows, const data::ClassSet& classes) {
+  std::vector<eval::TableRow> out;
+  for (auto& r : rows)
+    out.push_back(eval::row_from_run_json(methods::run_json(r, classes), r.method, eval::method_type(r.method)));
+  return out;
+}
+
 void write_results(const std::string& dir, const std::string& stem, const std::vector<methods::RunResult>& rows,
                    const data::ClassSet& classes, const json::Value& meta) {
   std::filesystem::create_directories(dir);
@@ -146,8 +153,9 @@ void write_results(const std::string& dir, const std::string& stem, const std::v
   for (auto& r : rows) arr.push_back(methods::run_json(r, classes));
   v["results"] = arr;
   v["build"] = build_json();
-  comac::write_file_atomic(dir + "/" + stem + ".csv", methods::table1_csv(rows));
-  comac::write_file_atomic(dir + "/" + stem + ".md", methods::table1_markdown(rows));
+  const std::vector<eval::TableRow> table = table_rows(rows, classes);
+  comac::write_file_atomic(dir + "/" + stem + ".csv", eval::table_csv(table));
+  comac::write_file_atomic(dir + "/" + stem + ".md", eval::table_markdown(table));
   // The JSON last: its presence marks a finished run (comac table skips and collects it).
   json::write_file(dir + "/" + stem + ".json", v);
 }

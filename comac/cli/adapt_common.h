@@ -6,6 +6,7 @@
 
 #include "comac/cli/progress.h"
 #include "comac/data/stream.h"
+#include "comac/eval/results_table.h"
 #include "comac/methods/runner.h"
 #include "comac/models/source_model.h"
 
@@ -41,6 +42,9 @@ methods::RunResult run_with_progress(
     const ResumeSpec& resume = {});
 // The mIoU-over-time chart of several runs (xM, per frame, smoothed), sequence starts marked.
 void write_miou_plot(const std::string& path, const std::vector<methods::RunResult>& rows, const std::string& title);
+// The paper's Table 1 rows of finished runs, labelled by method: adapt and demo print and
+// write them with the writer `comac table` uses (eval/results_table).
+std::vector<eval::TableRow> table_rows(const std::vector<methods::RunResult>& rows, const data::ClassSet& classes);
 // Writes <dir>/<stem>.json, .csv and .md for a set of results.
 void write_results(const std::string& dir, const std::string& stem, const std::vector<methods::RunResult>& rows,
                    const data::ClassSet& classes, const json::Value& meta);

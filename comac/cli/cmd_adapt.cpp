@@ -84,7 +84,8 @@ int cmd_adapt(int argc, char** argv) {
     rows.push_back(run_with_progress(name, src, stream, static_cast<uint64_t>(args.get_int("seed")),
                                      args.flag_set("etest"), nullptr, resume));
   }
-  std::printf("\nxM mIoU %% per sequence (I-Test):\n%s", methods::table1_markdown(rows).c_str());
+  const data::ClassSet& classes = data::class_set(src.preset.classes);
+  std::printf("\nxM mIoU %% per sequence (I-Test):\n%s", eval::table_markdown(table_rows(rows, classes)).c_str());
   for (auto& r : rows) {
     std::printf("\nper-frame cost of %s (%d threads), peak RSS %.0f MB, %lld skipped updates:\n%s", r.method.c_str(),
                 num_threads(), r.peak_rss_bytes / 1048576.0, (long long)r.skipped_updates,
@@ -106,7 +107,7 @@ int cmd_adapt(int argc, char** argv) {
   meta["commit"] = git_commit();
   meta["checkpoint_sha256"] = sha256_file(args.get("ckpt"), "checkpoint");
   meta["command_line"] = command_line(argc, argv, "comac adapt");
-  write_results(out, stem, rows, data::class_set(src.preset.classes), meta);
+  write_results(out, stem, rows, classes, meta);
   std::printf("\nwrote %s/%s.{json,csv,md}\n", out.c_str(), stem.c_str());
   return 0;
 }

@@ -110,7 +110,7 @@ int cmd_demo(int argc, char** argv) {
     rows.push_back(run_with_progress(name, src, stream, 1, false, on_frame));
   }
   std::printf("\nxM mIoU %% per sequence on %s (I-Test, one pass):\n%s", bench.c_str(),
-              methods::table1_markdown(rows).c_str());
+              eval::table_markdown(table_rows(rows, classes)).c_str());
   for (auto& r : rows)
     std::printf("\nper-frame cost of %s at %d threads (peak RSS %.0f MB):\n%s", r.method.c_str(), num_threads(),
                 r.peak_rss_bytes / 1048576.0, methods::cost_table_markdown(r).c_str());

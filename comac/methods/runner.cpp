@@ -13,19 +13,6 @@
 namespace comac::methods {
 
 namespace {
-std::string pct(double v) {
-  char b[16];
-  std::snprintf(b, sizeof b, "%.1f", 100.0 * v);
-  return b;
-}
-double avg_miou(const std::vector<eval::SequenceScores>& s) {
-  double t = 0;
-  for (auto& x : s) t += x.scores.cxm.miou();
-  return s.empty() ? 0.0 : t / s.size();
-}
-}  // namespace
-
-namespace {
 const char* kState = "state.ckpt";
 const char* kPrevState = "state.prev.ckpt";
 
@@ -329,50 +316,6 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
   return res;
 }
 }  // namespace
-
-std::string table1_markdown(const std::vector<RunResult>& rows, bool bold_best) {
-  if (rows.empty()) return "";
-  const auto& seqs = rows.front().sequences;
-  std::string t = "| Method |";
-  for (auto& s : seqs) t += " " + s.name + " |";
-  t += " Avg | ms/frame |\n|---|";
-  for (size_t i = 0; i < seqs.size() + 2; ++i) t += "---|";
-  t += "\n";
-  std::vector<double> best(seqs.size() + 1, -1.0);
-  for (auto& r : rows) {
-    for (size_t i = 0; i < seqs.size() && i < r.sequences.size(); ++i)
-      best[i] = std::max(best[i], r.sequences[i].scores.cxm.miou());
-    best[seqs.size()] = std::max(best[seqs.size()], avg_miou(r.sequences));
-  }
-  auto cell = [&](double v, size_t col) {
-    std::string s = pct(v);
-    return bold_best && rows.size() > 1 && std::fabs(v - best[col]) < 1e-12 ? "**" + s + "**" : s;
-  };
-  for (auto& r : rows) {
-    t += "| " + r.method + " |";
-    for (size_t i = 0; i < seqs.size(); ++i)
-      t += " " + (i < r.sequences.size() ? cell(r.sequences[i].scores.cxm.miou(), i) : std::string("-")) + " |";
-    char ms[32];
-    std::snprintf(ms, sizeof ms, "%.1f", r.ms_per_frame);
-    t += " " + cell(avg_miou(r.sequences), seqs.size()) + " | " + ms + " |\n";
-  }
-  return t;
-}
-
-std::string table1_csv(const std::vector<RunResult>& rows) {
-  if (rows.empty()) return "";
-  std::string t = "method";
-  for (auto& s : rows.front().sequences) t += "," + s.name;
-  t += ",avg,ms_per_frame\n";
-  for (auto& r : rows) {
-    t += r.method;
-    for (auto& s : r.sequences) t += "," + pct(s.scores.cxm.miou());
-    char ms[32];
-    std::snprintf(ms, sizeof ms, "%.2f", r.ms_per_frame);
-    t += "," + pct(avg_miou(r.sequences)) + "," + ms + "\n";
-  }
-  return t;
-}
 
 json::Value run_json(const RunResult& r, const data::ClassSet& classes) {
   json::Value v = eval::scores_json(r.sequences, classes);

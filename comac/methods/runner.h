@@ -65,9 +65,7 @@ RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt
 // The same, owning the method so that the collapse guard can replace it.
 RunResult run_method(std::unique_ptr<Method>& method, data::Stream& stream, const RunOptions& opt = {});
 
-// Table 1 layout: one row per result (its xM mIoU per sequence, then the average).
-std::string table1_markdown(const std::vector<RunResult>& rows, bool bold_best = true);
-std::string table1_csv(const std::vector<RunResult>& rows);
+// The run as JSON (scores, cost, curve); eval::row_from_run_json makes its Table 1 row.
 json::Value run_json(const RunResult& r, const data::ClassSet& classes);
 // The per-stage cost table: mean ms per frame of each stage.
 std::string cost_table_markdown(const RunResult& r);
