@@ -65,7 +65,8 @@ RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt
 // The same, owning the method so that the collapse guard can replace it.
 RunResult run_method(std::unique_ptr<Method>& method, data::Stream& stream, const RunOptions& opt = {});
 
-// The run as JSON (scores, cost, curve); eval::row_from_run_json makes its Table 1 row.
+// The reports (runner/run_report.cpp). The run as JSON (scores, cost, curve);
+// eval::row_from_run_json makes its Table 1 row.
 json::Value run_json(const RunResult& r, const data::ClassSet& classes);
 // The per-stage cost table: mean ms per frame of each stage.
 std::string cost_table_markdown(const RunResult& r);

@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "comac/data/kitti/semantic_kitti.h"
 #include "comac/methods/method.h"
 #include "comac/methods/runner.h"
+#include "comac/methods/runner/collapse_guard.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/test_support.h"
 
@@ -81,4 +84,43 @@ TEST(CollapseGuard, QuietOnAHealthyRun) {
   std::unique_ptr<methods::Method> m = methods::make_method("source", src, batch, 1);
   methods::RunResult r = methods::run_method(m, stream, opt);
   EXPECT_TRUE(r.resets.empty());
+}
+
+// The guard's counting on hand-made spreads: a run of collapsed frames resets at exactly
+// `frames`, a healthy frame breaks the run, a frame below min_points neither counts nor breaks,
+// and a guard that is off never resets.
+TEST(CollapseGuard, CountsRunsOfCollapsedFrames) {
+  auto spread = [](double top, int64_t points) {
+    methods::ClassSpread s;
+    s.top = top;
+    s.points = points;
+    return s;
+  };
+  methods::CollapseGuard g(true, 0.9, 3, 100);
+  EXPECT_EQ(g.collapsed(spread(0.95, 500)), 0);
+  EXPECT_EQ(g.collapsed(spread(0.95, 500)), 0);
+  EXPECT_EQ(g.collapsed(spread(0.99, 10)), 0);  // too few points: skipped
+  EXPECT_EQ(g.run(), 2);
+  EXPECT_EQ(g.collapsed(spread(0.9, 500)), 3);  // the third collapsed frame resets
+  EXPECT_EQ(g.run(), 0);
+  EXPECT_EQ(g.collapsed(spread(0.95, 500)), 0);
+  EXPECT_EQ(g.collapsed(spread(0.5, 500)), 0);  // a healthy frame breaks the run
+  EXPECT_EQ(g.run(), 0);
+  g.set_run(2);  // as a resumed run restores it
+  EXPECT_EQ(g.collapsed(spread(1.0, 500)), 3);
+  methods::CollapseGuard off(false, 0.9, 1, 0), no_frames(true, 0.9, 0, 0);
+  EXPECT_EQ(off.collapsed(spread(1.0, 500)), 0);
+  EXPECT_EQ(no_frames.collapsed(spread(1.0, 500)), 0);
+}
+
+// The spread of a prediction against a hand count: 3 of 4 points in class 1 of 4 classes.
+TEST(CollapseGuard, ClassSpreadOfAPrediction) {
+  methods::FrameResult fr;
+  fr.prob3d = Tensor::zeros({4, 4});
+  for (int64_t i = 0; i < 4; ++i) fr.prob3d[i * 4 + (i == 3 ? 2 : 1)] = 1.0f;
+  const methods::ClassSpread s = methods::class_spread(fr);
+  EXPECT_EQ(s.points, 4);
+  EXPECT_DOUBLE_EQ(s.top, 0.75);
+  EXPECT_NEAR(s.entropy, -(0.75 * std::log(0.75) + 0.25 * std::log(0.25)) / std::log(4.0), 1e-12);
+  EXPECT_EQ(methods::class_spread(methods::FrameResult{}).points, 0);
 }
