@@ -3,11 +3,8 @@
 namespace comac::models {
 
 Net3D::Net3D(const Net3DConfig& cfg, Rng& rng)
-    : cfg_(cfg), scn_([&] {
-        UNetSCNConfig c = cfg.scn;
-        c.num_classes = 0;
-        return c;
-      }(), rng),
+    : cfg_(cfg),
+      scn_(cfg.scn, rng),
       head_(cfg.scn.m, cfg.classes, rng) {
   register_module("net", &scn_);
   register_module("head", &head_);
@@ -26,6 +23,7 @@ NetOutput Net3D::forward(const Tensor& points, const float* offset) {
     out.features = ag::Var(Tensor::empty({0, F}));
     out.logits = ag::Var(Tensor::empty({0, cfg_.classes}));
     if (head2_) out.logits2 = ag::Var(Tensor::empty({0, cfg_.classes}));
+    vox_.num_points = 0;  // the counters describe this frame (the buffers stay for the next)
     vox_.out_of_extent = 0;
     vox_.num_voxels = 0;
     return out;

@@ -1,5 +1,8 @@
-// The 3D branch: UNetSCN over the voxelised points (in the camera's view), its features
-// devoxelised back to the points, then a linear classifier (and xMUDA's optional second head).
+// The 3D branch and the one owner of the 3D frame state: it voxelises the points (in the
+// camera's view), holds the hash table, the voxelization and the kernel maps across frames,
+// runs the UNetSCN backbone on them, devoxelises the features back to the points, then a
+// linear classifier (and xMUDA's optional second head). One empty-cloud rule: no points, or
+// no point inside the voxel extent, never reach the backbone.
 #pragma once
 #include <memory>
 
@@ -10,7 +13,7 @@
 namespace comac::models {
 
 struct Net3DConfig {
-  UNetSCNConfig scn;  // num_classes stays 0: the heads live here
+  UNetSCNConfig scn;
   int64_t classes = 11;
   bool dual_head = false;
 };
@@ -19,16 +22,18 @@ class Net3D : public ag::Module {
  public:
   Net3D(const Net3DConfig& cfg, Rng& rng);
   // points [N, >= 3] (x y z in metres). offset: an extra translation in voxels (pre-training's
-  // random one), or null. N = 0 gives empty [0, F] / [0, C] outputs. Points outside the voxel
-  // extent are counted (last_out_of_extent()) and get the features of no voxel (zero), by
-  // the voxelizer's documented policy.
+  // random one), or null. N = 0 gives empty [0, F] / [0, C] outputs (every head). Points
+  // outside the voxel extent are counted (last_out_of_extent()) and get the features of no
+  // voxel (zero), by the voxelizer's documented policy; so does a cloud with no point inside.
   NetOutput forward(const Tensor& points, const float* offset = nullptr);
   const Net3DConfig& config() const { return cfg_; }
   int64_t feature_dim() const { return cfg_.scn.m; }
   int64_t last_out_of_extent() const { return vox_.out_of_extent; }
   int64_t last_voxels() const { return vox_.num_voxels; }
   UNetSCN& backbone() { return scn_; }
-  const sparse::MapCache& maps() const { return maps_; }  // this frame's sites and kernel maps
+  const sparse::Voxelization& voxelization() const { return vox_; }  // this frame's
+  sparse::MapCache& maps() { return maps_; }  // this frame's sites and kernel maps (built lazily)
+  const sparse::MapCache& maps() const { return maps_; }
 
  private:
   Net3DConfig cfg_;

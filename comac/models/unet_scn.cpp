@@ -65,36 +65,19 @@ UNetSCN::UNetSCN(const UNetSCNConfig& cfg, Rng& rng)
   register_module("input_conv", &input_conv_);
   register_module("unet", &unet_);
   register_module("output_bn", &output_bnrelu_);
-  if (cfg.num_classes > 0) {
-    head_ = std::make_unique<ag::Linear>(cfg.m, cfg.num_classes, rng);
-    register_module("head", head_.get());
-  }
-}
-
-ag::Var UNetSCN::forward(const Tensor& points) {
-  COMAC_CHECK(points.dim() == 2 && points.size(1) >= 3, "UNetSCN: points of shape ", points.shape().str(),
-              ", expected [N, >= 3]");
-  COMAC_CHECK(points.size(0) > 0, "UNetSCN: empty point cloud");
-  sparse::voxelize(vox_, table_, points.data(), points.size(0), points.size(1), cfg_.voxelize);
-  COMAC_CHECK(vox_.num_voxels > 0, "UNetSCN: all ", points.size(0), " points fall outside the ",
-              cfg_.voxelize.full_scale, "-voxel extent");
-  maps_.reset(vox_.keys, &table_);
-  return forward(ag::Var(Tensor::full({points.size(0), cfg_.in_channels}, 1.0f)), vox_, maps_);
 }
 
 ag::Var UNetSCN::forward(const ag::Var& point_features, const sparse::Voxelization& vox, sparse::MapCache& maps) {
   COMAC_CHECK(point_features.defined() && point_features.dim() == 2 && point_features.size(1) == cfg_.in_channels,
               "UNetSCN: point features must be [N, ", cfg_.in_channels, "]");
+  COMAC_CHECK(vox.num_voxels > 0 && point_features.size(0) == vox.num_points, "UNetSCN: ", point_features.size(0),
+              " point features on a voxelization of ", vox.num_points, " points in ", vox.num_voxels,
+              " voxels (Net3D handles empty clouds)");
   ag::SparseTensor x = ag::sparse_input(point_features, vox, maps);
   x = input_conv_.forward(x);
   x = unet_.forward(x);
   x = output_bnrelu_.forward(x);
   return ag::sparse_output(x, vox);
-}
-
-ag::Var UNetSCN::head(const ag::Var& features) {
-  COMAC_CHECK(head_ != nullptr, "UNetSCN: no head (num_classes = 0)");
-  return head_->forward(features);
 }
 
 }  // namespace comac::models

@@ -5,12 +5,13 @@
 // the identity joined (channel concat) with [BN + ReLU, Conv a -> b (k2 s2), next level,
 // BN + ReLU, Deconv b -> a (k2 s2)], then reps blocks (2a -> a first). No conv bias; BN eps
 // 1e-4, momentum 0.01 (SparseConvNet's 0.99 decay). The input feature is 1 per point.
-// forward() returns per-point features [N, m]; an optional Linear head gives logits.
+// A pure backbone: the caller (models::Net3D, the one owner of the voxelization, the kernel
+// maps and the heads) gives the voxelised sites and maps; forward() returns per-point
+// features [N, m].
 #pragma once
 #include <memory>
 #include <vector>
 
-#include "autograd/nn/linear.h"
 #include "autograd/nn/sparse.h"
 #include "sparse_conv/voxelize.h"
 
@@ -21,8 +22,7 @@ struct UNetSCNConfig {
   int64_t m = 16;          // planes of the first level; level l has (l + 1) * m
   int levels = 7;          // xMUDA: 7 (planes 16, 32, ..., 112)
   int reps = 1;            // blocks per level side
-  int64_t num_classes = 0;  // > 0 adds the Linear(m -> num_classes) head
-  sparse::VoxelizeOptions voxelize;  // scale 20, full_scale 4096
+  sparse::VoxelizeOptions voxelize;  // scale 20, full_scale 4096; applied by Net3D
 };
 
 // One block: BN + ReLU, then SubM a -> b.
@@ -52,29 +52,17 @@ class UNetSCN : public ag::Module {
  public:
   UNetSCN(const UNetSCNConfig& cfg, Rng& rng);
 
-  // points [N, >= 3]: x y z in metres. Voxelizes into the model's own map cache (all maps
-  // rebuilt for this frame) with input features 1; returns per-point features [N, m].
-  ag::Var forward(const Tensor& points);
-  // The same on a voxelization the caller made, with `maps` reset to vox.keys, and the
-  // caller's per-point features [N, in_channels].
+  // Per-point features [N, m] of the caller's per-point input features [N, in_channels] on its
+  // voxelization (at least one voxel), with `maps` reset to vox.keys.
   ag::Var forward(const ag::Var& point_features, const sparse::Voxelization& vox, sparse::MapCache& maps);
-  // The head (num_classes > 0): logits [N, num_classes] from forward()'s features.
-  ag::Var head(const ag::Var& features);
 
   const UNetSCNConfig& config() const { return cfg_; }
-  const sparse::Voxelization& voxelization() const { return vox_; }
-  sparse::MapCache& maps() { return maps_; }
 
  private:
   UNetSCNConfig cfg_;
   ag::SubmanifoldConv3d input_conv_;
   ScnUNetLevel unet_;
   ag::SparseBatchNormReLU output_bnrelu_;
-  std::unique_ptr<ag::Linear> head_;
-  // Kept across frames: the voxelizer's table, the voxelization and the maps.
-  sparse::CoordHashTable table_;
-  sparse::Voxelization vox_;
-  sparse::MapCache maps_;
 };
 
 // planes m, 2m, ..., levels * m.

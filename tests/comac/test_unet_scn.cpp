@@ -3,13 +3,14 @@
 #include "autograd/ops/basic.h"
 #include "autograd/optim/optimizer.h"
 #include "autograd/tape.h"
-#include "comac/models/unet_scn.h"
+#include "comac/models/net3d.h"
 #include "tensor/threads.h"
 #include "tests/support/test_support.h"
 
 using namespace comac;
 using namespace comac::ag;
-using comac::models::UNetSCN;
+using comac::models::Net3D;
+using comac::models::Net3DConfig;
 using comac::models::UNetSCNConfig;
 
 namespace {
@@ -25,17 +26,19 @@ Tensor toy_cloud(Rng& rng, int64_t n) {
   return p;
 }
 
-UNetSCNConfig small_config() {
-  UNetSCNConfig c;
-  c.m = 4;
-  c.levels = 4;
+// The backbone is driven through Net3D, the owner of the voxelization and the maps.
+Net3DConfig small_config(int64_t classes = 2) {
+  Net3DConfig c;
+  c.scn.m = 4;
+  c.scn.levels = 4;
+  c.classes = classes;
   return c;
 }
 
 // Forward + backward of sum(features * R); returns features and every parameter gradient.
-std::vector<Tensor> run(UNetSCN& net, const Tensor& pts, uint64_t seed = 9) {
+std::vector<Tensor> run(Net3D& net, const Tensor& pts, uint64_t seed = 9) {
   net.zero_grad();
-  Var f = net.forward(pts);
+  Var f = net.forward(pts).features;
   Rng rng(seed);
   Tensor r = test::random_tensor(f.shape(), rng);
   tape().backward(sum(mul(f, Var(r))));
@@ -47,9 +50,9 @@ std::vector<Tensor> run(UNetSCN& net, const Tensor& pts, uint64_t seed = 9) {
 
 TEST(UNetSCN, ShapesParametersAndStructure) {
   Rng rng(1);
-  UNetSCNConfig c;  // xMUDA: m 16, 7 levels
-  c.num_classes = 10;
-  UNetSCN net(c, rng);
+  Net3DConfig c;  // xMUDA: m 16, 7 levels
+  c.classes = 10;
+  Net3D net(c, rng);
   // Count by hand: input conv, then per level a: pre block BN(a) + SubM a->a; unless last,
   // BN(a), Conv a->b, BN(b), Deconv b->a, post block BN(2a) + SubM 2a->a; output BN; head.
   int64_t expect = 27 * 1 * 16;
@@ -61,9 +64,9 @@ TEST(UNetSCN, ShapesParametersAndStructure) {
   expect += 2 * 16 + 16 * 10 + 10;
   EXPECT_EQ(net.num_parameters(), expect);
   Tensor pts = toy_cloud(rng, 3000);
-  Var f = net.forward(pts);
-  EXPECT_EQ(f.shape(), (Shape{3000, 16}));
-  EXPECT_EQ(net.head(f).shape(), (Shape{3000, 10}));
+  models::NetOutput o = net.forward(pts);
+  EXPECT_EQ(o.features.shape(), (Shape{3000, 16}));
+  EXPECT_EQ(o.logits.shape(), (Shape{3000, 10}));
   for (int l = 0; l < 7; ++l) EXPECT_EQ(net.maps().builds(l).subm, 1) << "level " << l;
   EXPECT_GT(net.maps().build_ms(), 0.0);  // the cost table's kernel-map stage
   tape().reset();
@@ -71,7 +74,7 @@ TEST(UNetSCN, ShapesParametersAndStructure) {
 
 TEST(UNetSCN, OneAndTwoThreadsAgreeAndRerunsAreBitwise) {
   Rng rng(2);
-  UNetSCN net(small_config(), rng);
+  Net3D net(small_config(), rng);
   Tensor pts = toy_cloud(rng, 2500);
   set_num_threads(1);
   auto one = run(net, pts);
@@ -86,7 +89,7 @@ TEST(UNetSCN, OneAndTwoThreadsAgreeAndRerunsAreBitwise) {
 
 TEST(UNetSCN, PermutedPointsGivePermutedFeaturesBitForBit) {
   Rng rng(3);
-  UNetSCN net(small_config(), rng);
+  Net3D net(small_config(), rng);
   net.set_norm_mode(NormMode::BatchStats);  // running statistics stay put between the two runs
   const int64_t n = 2000;
   Tensor pts = toy_cloud(rng, n), perm_pts = Tensor::empty({n, 3});
@@ -96,7 +99,7 @@ TEST(UNetSCN, PermutedPointsGivePermutedFeaturesBitForBit) {
   for (int64_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a) perm_pts[i * 3 + a] = pts[perm[static_cast<size_t>(i)] * 3 + a];
   NoGradGuard ng;
-  Tensor a = net.forward(pts).value().clone(), b = net.forward(perm_pts).value().clone();
+  Tensor a = net.forward(pts).features.value().clone(), b = net.forward(perm_pts).features.value().clone();
   const int64_t C = a.size(1);
   for (int64_t i = 0; i < n; ++i)
     ASSERT_EQ(std::memcmp(b.data() + i * C, a.data() + perm[static_cast<size_t>(i)] * C, sizeof(float) * C), 0)
@@ -105,12 +108,12 @@ TEST(UNetSCN, PermutedPointsGivePermutedFeaturesBitForBit) {
 
 TEST(UNetSCN, WarmFrameLoopAllocatesNothing) {
   Rng rng(4);
-  UNetSCN net(small_config(), rng);
+  Net3D net(small_config(), rng);
   Adam opt(net.parameters());
   Tensor frames[2] = {toy_cloud(rng, 2500), toy_cloud(rng, 2400)};
   auto step = [&](const Tensor& pts) {
     opt.zero_grad();
-    Var f = net.forward(pts);
+    Var f = net.forward(pts).features;
     tape().backward(mean(mul(f, f)));
     opt.step();
   };
@@ -132,9 +135,7 @@ TEST(UNetSCN, WarmFrameLoopAllocatesNothing) {
 
 TEST(UNetSCN, TrainingStepsLowerALoss) {
   Rng rng(5);
-  UNetSCNConfig c = small_config();
-  c.num_classes = 2;
-  UNetSCN net(c, rng);
+  Net3D net(small_config(2), rng);
   Adam opt(net.parameters(), {.lr = 1e-2f});
   Tensor pts = toy_cloud(rng, 1500);
   Tensor target = Tensor::empty({1500, 2});  // regress "is on the box" from geometry alone
@@ -142,7 +143,7 @@ TEST(UNetSCN, TrainingStepsLowerALoss) {
   double first = 0, last = 0;
   for (int it = 0; it < 15; ++it) {
     opt.zero_grad();
-    Var d = sub(net.head(net.forward(pts)), Var(target));
+    Var d = sub(net.forward(pts).logits, Var(target));
     Var loss = mean(mul(d, d));
     if (it == 0) first = loss.value()[0];
     last = loss.value()[0];
@@ -152,15 +153,45 @@ TEST(UNetSCN, TrainingStepsLowerALoss) {
   EXPECT_LT(last, 0.5 * first);
 }
 
-TEST(UNetSCN, EmptyOrOutOfExtentCloudsAreClearErrors) {
+// One empty-cloud rule in every path: no points (with or without the tape, an offset, the
+// second head) give [0, F] / [0, C]; no point inside the extent gives zero features and the
+// heads' bias (the backbone never runs); a lone far point is counted and gets zero features; a bad shape is an error,
+// and so is the backbone on an empty voxelization (only Net3D voxelises).
+TEST(UNetSCN, EmptyAndOutOfExtentCloudsThroughTheOwner) {
   Rng rng(6);
-  UNetSCN net(small_config(), rng);
-  EXPECT_THROW(net.forward(Tensor::empty({0, 3})), Error);
+  Net3DConfig c = small_config(3);
+  c.dual_head = true;
+  Net3D net(c, rng);
+  const float offset[3] = {1, 2, 3};
+  for (bool grad : {true, false})
+    for (const float* off : {static_cast<const float*>(nullptr), offset}) {
+      std::unique_ptr<NoGradGuard> ng(grad ? nullptr : new NoGradGuard);
+      models::NetOutput e = net.forward(Tensor::empty({0, 3}), off);
+      EXPECT_EQ(e.features.shape(), (Shape{0, 4}));
+      EXPECT_EQ(e.logits.shape(), (Shape{0, 3}));
+      EXPECT_EQ(e.logits2.shape(), (Shape{0, 3}));
+      EXPECT_EQ(net.last_voxels(), 0);
+      EXPECT_EQ(net.voxelization().num_points, 0);
+    }
   EXPECT_THROW(net.forward(Tensor::empty({5, 2})), Error);
+  const float away[3] = {1e6f, 0, 0};  // an offset that puts every point beyond the extent
+  models::NetOutput z = net.forward(toy_cloud(rng, 7), away);
+  EXPECT_EQ(net.last_out_of_extent(), 7);
+  EXPECT_EQ(net.last_voxels(), 0);
+  ASSERT_EQ(z.logits.shape(), (Shape{7, 3}));
+  Tensor bias;
+  for (auto& np : net.named_parameters())
+    if (np.name == "head.bias") bias = np.param->value();
+  ASSERT_TRUE(bias.defined());
+  for (int64_t i = 0; i < z.features.numel(); ++i) EXPECT_EQ(z.features.value()[i], 0.0f);
+  for (int64_t i = 0; i < 7; ++i)
+    for (int64_t k = 0; k < 3; ++k) EXPECT_EQ(z.logits.value()[i * 3 + k], bias[k]);
   Tensor far = toy_cloud(rng, 100);
   far[0] = 1000.0f;  // 20,000 voxels from the others: dropped and counted
-  Var f = net.forward(far);
-  EXPECT_EQ(net.voxelization().out_of_extent, 1);
-  for (int64_t c = 0; c < f.size(1); ++c) EXPECT_EQ(f.value()[c], 0.0f);
+  Var f = net.forward(far).features;
+  EXPECT_EQ(net.last_out_of_extent(), 1);
+  for (int64_t k = 0; k < f.size(1); ++k) EXPECT_EQ(f.value()[k], 0.0f);
+  sparse::Voxelization none;
+  EXPECT_THROW(net.backbone().forward(Var(Tensor::full({0, 1}, 1.0f)), none, net.maps()), Error);
   tape().reset();
 }
