@@ -145,6 +145,17 @@ std::vector<eval::TableRow> table_rows(const std::vector<methods::RunResult>& ro
   return out;
 }
 
+std::string committed_checkpoint(const std::string& preset_name) {
+  return "checkpoints/" + preset_name + "/source.ckpt";
+}
+
+std::string default_run_folder(const std::string& preset_name) { return "runs/" + preset_name; }
+
+std::string default_source_checkpoint(const std::string& preset_name) {
+  const std::string committed = committed_checkpoint(preset_name);
+  return std::filesystem::exists(committed) ? committed : default_run_folder(preset_name) + "/source.ckpt";
+}
+
 void write_results(const std::string& dir, const std::string& stem, const std::vector<methods::RunResult>& rows,
                    const data::ClassSet& classes, const json::Value& meta) {
   std::filesystem::create_directories(dir);

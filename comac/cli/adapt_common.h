@@ -18,6 +18,13 @@ std::string command_line(int argc, char** argv, const std::string& prefix);
 std::string git_commit();
 // "a.b=1,c.d=true": each value parsed as JSON when it parses, else taken as a string.
 void apply_overrides(json::Value& root, const std::string& spec);
+// Where source models live: the ones the repository ships in checkpoints/<preset>/ (committed),
+// the ones a run pre-trains in its run folder, runs/<preset>/ by default (ignored by git, as
+// is everything under runs/).
+std::string committed_checkpoint(const std::string& preset_name);  // checkpoints/<name>/source.ckpt
+std::string default_run_folder(const std::string& preset_name);    // runs/<name>
+// The committed checkpoint when there is one, else the run folder's (pre-trained there).
+std::string default_source_checkpoint(const std::string& preset_name);
 // Loads a source checkpoint for adaptation. The adaptation settings come from the current
 // built-in preset of the same name when there is one (so improved defaults reach old
 // checkpoints), else from the checkpoint's own preset.

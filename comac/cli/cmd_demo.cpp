@@ -1,5 +1,5 @@
 // comac demo: the main job. Simulates the source domain and pre-trains the preset's source
-// models (or reuses the checkpoint made before), then adapts over the s2s stream with Source
+// models (or reuses the run folder's checkpoint, else the committed one in checkpoints/), then adapts over the s2s stream with Source
 // and CoMAC side by side, printing both rows of Table 1, the per-frame cost, and writing the
 // results, an mIoU-over-time plot and prediction pictures.
 #include <cstdio>
@@ -31,7 +31,7 @@ bool checkpoint_usable(const std::string& path, const models::Preset& p) {
 int cmd_demo(int argc, char** argv) {
   Args args("demo", "pre-train (or reuse) the source models, then Source vs CoMAC over s2s");
   args.option("preset", "embedded", "preset: embedded, paper or a .json file")
-      .option("out", "", "run folder (default: runs/<preset>)")
+      .option("out", "", "run folder (default: runs/<preset>); the source models come from there or from checkpoints/<preset>")
       .option("bench", "s2s", "benchmark: s2s or s2w")
       .option("frames", "0", "frames per sequence (0: the preset's)")
       .option("methods", "source,comac", "methods side by side")
@@ -44,12 +44,17 @@ int cmd_demo(int argc, char** argv) {
     preset.classes = bench;  // each benchmark its own source model (its class set)
     preset.name += "-" + bench;
   }
-  const std::string dir = args.get("out").empty() ? "runs/" + preset.name : args.get("out");
-  const std::string ckpt = dir + "/source.ckpt";
+  const std::string dir = args.get("out").empty() ? default_run_folder(preset.name) : args.get("out");
+  // A model pre-trained into the run folder before comes first, then the committed one.
+  std::string ckpt = dir + "/source.ckpt";
+  if (!args.flag_set("retrain") && !checkpoint_usable(ckpt, preset) &&
+      checkpoint_usable(committed_checkpoint(preset.name), preset))
+    ckpt = committed_checkpoint(preset.name);
   std::printf("comac demo: preset %s, %d threads, build %s, folder %s\n", preset.name.c_str(), num_threads(),
               build_arch(), dir.c_str());
 
   if (args.flag_set("retrain") || !checkpoint_usable(ckpt, preset)) {
+    ckpt = dir + "/source.ckpt";  // pre-trained models are run outputs
     std::printf("\n== 1. pre-training the source models on sim-kitti (%lld iterations)\n",
                 (long long)preset.pretrain.iterations);
     train::PretrainOptions po;

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "comac/version.h"
+#include "comac/cli/adapt_common.h"
 #include "comac/cli/args.h"
 #include "comac/cli/progress.h"
 #include "comac/train/pretrain.h"
@@ -19,7 +20,7 @@ int cmd_pretrain(int argc, char** argv) {
       .flag("no-resume", "start over even if an interrupted run's state is in the output folder");
   if (!args.parse(argc, argv)) return 0;
   models::Preset preset = models::load_preset(args.get("preset"));
-  const std::string out = args.get("out").empty() ? "runs/" + preset.name : args.get("out");
+  const std::string out = args.get("out").empty() ? default_run_folder(preset.name) : args.get("out");
   std::printf("comac pretrain: preset %s, %d threads, build %s, output %s\n", preset.name.c_str(), num_threads(),
               build_arch(), out.c_str());
   std::printf("preset:\n%s\n", models::preset_to_json(preset).dump().c_str());

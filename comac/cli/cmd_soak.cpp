@@ -21,7 +21,7 @@ namespace comac::cli {
 
 int cmd_soak(int argc, char** argv) {
   Args args("soak", "long adaptation run: memory, allocations and ms/frame must stay flat");
-  args.option("ckpt", "", "source checkpoint (default: runs/embedded/source.ckpt)")
+  args.option("ckpt", "", "source checkpoint (default: checkpoints/embedded/source.ckpt)")
       .option("method", "comac", "method")
       .option("bench", "s2s", "benchmark whose frames are replayed")
       .option("frames", "10000", "frames to adapt on")
@@ -33,7 +33,7 @@ int cmd_soak(int argc, char** argv) {
       .threads();
   if (!args.parse(argc, argv)) return 0;
   StoragePool::global().set_headroom(args.get_double("headroom"));
-  const std::string ckpt = args.get("ckpt").empty() ? "runs/embedded/source.ckpt" : args.get("ckpt");
+  const std::string ckpt = args.get("ckpt").empty() ? committed_checkpoint("embedded") : args.get("ckpt");
   models::SourceModel src = load_source_for_adapt(ckpt);
   apply_overrides(src.preset.adapt, args.get("set"));
   const int64_t total = args.get_int("frames"), warmup = args.get_int("warmup"), window = args.get_int("window");

@@ -80,8 +80,8 @@ int cmd_table(int argc, char** argv) {
   args.option("preset", "embedded", "preset of the source models")
       .option("bench", "s2s,s2w", "benchmarks")
       .option("methods", "all", "methods (comma separated) or all")
-      .option("ckpt-s2s", "", "source checkpoint for s2s (default: runs/<preset>/source.ckpt, pre-trained if absent)")
-      .option("ckpt-s2w", "", "source checkpoint for s2w (default: runs/<preset>-s2w/source.ckpt)")
+      .option("ckpt-s2s", "", "source checkpoint for s2s (default: checkpoints/<preset>/source.ckpt, else runs/<preset>/source.ckpt, pre-trained if absent)")
+      .option("ckpt-s2w", "", "source checkpoint for s2w (default: checkpoints/<preset>-s2w/source.ckpt, else runs/<preset>-s2w/source.ckpt)")
       .option("frames", "0", "frames per sequence (0: the preset's)")
       .option("set", "", "settings overrides for every run, e.g. tent.lr=1e-4")
       .option("seeds", "1", "seeds, e.g. 1,2,3: every row runs once per seed and shows mean ± std")
@@ -117,7 +117,7 @@ int cmd_table(int argc, char** argv) {
       p.name += "-" + b;
     }
     std::string path = args.get("ckpt-" + b);
-    if (path.empty()) path = "runs/" + p.name + "/source.ckpt";
+    if (path.empty()) path = default_source_checkpoint(p.name);
     if (!fs::exists(path)) {
       COMAC_CHECK(!collect, "comac table --collect: no source model for ", b, " at ", path,
                   " (the results are checked against its content hash; give --ckpt-", b, ")");

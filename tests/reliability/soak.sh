@@ -6,7 +6,7 @@ set -euo pipefail
 comac=$1 here=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-ckpt=${COMAC_SOAK_CKPT:-runs/embedded/source.ckpt}
+ckpt=${COMAC_SOAK_CKPT:-checkpoints/embedded/source.ckpt}
 if [ ! -f "$ckpt" ]; then
   "$comac" pretrain --preset "$here/tiny_preset.json" --out "$tmp/pt" >/dev/null
   ckpt=$tmp/pt/source.ckpt
