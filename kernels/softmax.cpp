@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 #include "tensor/arena.h"
@@ -57,33 +58,34 @@ void row_through_log_softmax(float* dz, const double* g, const double* ls, int64
 }
 }  // namespace
 
-void softmax_forward(float* p, const float* z, int64_t N, int64_t C) {
-  check_rows(N, C, "softmax");
+namespace {
+// Row softmax with the row sum in Sum: float (the training op: the sum's reciprocal, one
+// multiply per element) or double (one division per element, rounded once).
+template <class Sum>
+void softmax_rows(float* p, const float* z, int64_t N, int64_t C, const char* op) {
+  check_rows(N, C, op);
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
   for (int64_t i = 0; i < N; ++i) {
     const float* zr = z + i * C;
     float* pr = p + i * C;
     float m = zr[0];
     for (int64_t c = 1; c < C; ++c) m = zr[c] > m ? zr[c] : m;
-    float s = 0.0f;
+    Sum s = 0;
     for (int64_t c = 0; c < C; ++c) s += (pr[c] = std::exp(zr[c] - m));
-    const float inv = 1.0f / s;
-    for (int64_t c = 0; c < C; ++c) pr[c] *= inv;
+    if constexpr (std::is_same_v<Sum, float>) {
+      const float inv = 1.0f / s;
+      for (int64_t c = 0; c < C; ++c) pr[c] *= inv;
+    } else {
+      for (int64_t c = 0; c < C; ++c) pr[c] = static_cast<float>(pr[c] / s);
+    }
   }
 }
+}  // namespace
+
+void softmax_forward(float* p, const float* z, int64_t N, int64_t C) { softmax_rows<float>(p, z, N, C, "softmax"); }
 
 void softmax_forward_double_sum(float* p, const float* z, int64_t N, int64_t C) {
-  check_rows(N, C, "softmax_forward_double_sum");
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    const float* zr = z + i * C;
-    float* pr = p + i * C;
-    float m = zr[0];
-    for (int64_t c = 1; c < C; ++c) m = zr[c] > m ? zr[c] : m;
-    double s = 0.0;
-    for (int64_t c = 0; c < C; ++c) s += (pr[c] = std::exp(zr[c] - m));
-    for (int64_t c = 0; c < C; ++c) pr[c] = static_cast<float>(pr[c] / s);
-  }
+  softmax_rows<double>(p, z, N, C, "softmax_forward_double_sum");
 }
 
 void softmax_backward(float* dz, const float* p, const float* dp, int64_t N, int64_t C) {
