@@ -6,6 +6,7 @@
 
 #include "comac/cli/progress.h"
 #include "comac/data/stream.h"
+#include "comac/eval/results_table.h"
 #include "comac/methods/runner.h"
 #include "comac/models/source_model.h"
 
@@ -17,6 +18,13 @@ std::string command_line(int argc, char** argv, const std::string& prefix);
 std::string git_commit();
 // "a.b=1,c.d=true": each value parsed as JSON when it parses, else taken as a string.
 void apply_overrides(json::Value& root, const std::string& spec);
+// Where source models live: the ones the repository ships in checkpoints/<preset>/ (committed),
+// the ones a run pre-trains in its run folder, runs/<preset>/ by default (ignored by git, as
+// is everything under runs/).
+std::string committed_checkpoint(const std::string& preset_name);  // checkpoints/<name>/source.ckpt
+std::string default_run_folder(const std::string& preset_name);    // runs/<name>
+// The committed checkpoint when there is one, else the run folder's (pre-trained there).
+std::string default_source_checkpoint(const std::string& preset_name);
 // Loads a source checkpoint for adaptation. The adaptation settings come from the current
 // built-in preset of the same name when there is one (so improved defaults reach old
 // checkpoints), else from the checkpoint's own preset.
@@ -41,6 +49,9 @@ methods::RunResult run_with_progress(
     const ResumeSpec& resume = {});
 // The mIoU-over-time chart of several runs (xM, per frame, smoothed), sequence starts marked.
 void write_miou_plot(const std::string& path, const std::vector<methods::RunResult>& rows, const std::string& title);
+// The paper's Table 1 rows of finished runs, labelled by method: adapt and demo print and
+// write them with the writer `comac table` uses (eval/results_table).
+std::vector<eval::TableRow> table_rows(const std::vector<methods::RunResult>& rows, const data::ClassSet& classes);
 // Writes <dir>/<stem>.json, .csv and .md for a set of results.
 void write_results(const std::string& dir, const std::string& stem, const std::vector<methods::RunResult>& rows,
                    const data::ClassSet& classes, const json::Value& meta);
