@@ -110,6 +110,7 @@ methods::RunResult run_with_progress(
   opt.state_dir = resume.dir;
   opt.state_every = resume.every;
   opt.identity = resume.identity;
+  opt.diagnostics = resume.diagnostics;
   opt.log = [](const std::string& m) { std::printf("%s\n", m.c_str()); };
   if (resume.collapse_guard != "off") {
     const size_t colon = resume.collapse_guard.find(':');
@@ -175,6 +176,41 @@ void write_results(const std::string& dir, const std::string& stem, const std::v
 
 namespace comac::cli {
 
+namespace {
+void mark_sequences(eval::LineChart& c, const methods::RunResult& r) {
+  const auto& seqs = r.frame_sequence;
+  for (size_t i = 0; i < seqs.size(); ++i)
+    if (i == 0 || seqs[i] != seqs[i - 1]) c.marks.push_back({static_cast<int64_t>(i), r.sequences[seqs[i]].name});
+  c.smooth = std::max<int>(3, static_cast<int>(seqs.size() / 60));
+}
+}  // namespace
+
+void write_diagnostics_plots(const std::string& path_accuracy, const std::string& path_queues,
+                             const methods::RunResult& r) {
+  eval::LineChart acc, queues;
+  acc.title = r.method + ": accuracy of each label (analysis only) and the frame's xM mIoU";
+  acc.y_label = "%";
+  queues.title = r.method + ": queues, pseudo-source share (%) and mean age (frames, right scale / 10)";
+  queues.y_label = "%";
+  eval::Series miou{"xM mIoU", {}, eval::series_colour(0)};
+  for (double v : r.frame_miou) miou.values.push_back(std::isnan(v) ? NAN : 100.0 * v);
+  acc.series.push_back(miou);
+  for (const auto& [name, xs] : r.diagnostics) {
+    const bool share = name.size() > 13 && name.compare(name.size() - 12, 12, "source_share") == 0;
+    const bool age = name.size() > 4 && name.compare(name.size() - 4, 4, ".age") == 0;
+    if (name.rfind("queue_", 0) == 0 && !share && !age) continue;  // the per-class series: JSON only
+    eval::Series s{name, {}, {}};
+    for (double x : xs) s.values.push_back(std::isnan(x) ? NAN : (age ? x / 10.0 : 100.0 * x));
+    eval::LineChart& c = name.rfind("queue_", 0) == 0 ? queues : acc;
+    s.colour = eval::series_colour(c.series.size());
+    c.series.push_back(s);
+  }
+  mark_sequences(acc, r);
+  mark_sequences(queues, r);
+  data::write_png_rgb8(path_accuracy, eval::render_line_chart(acc));
+  data::write_png_rgb8(path_queues, eval::render_line_chart(queues));
+}
+
 void write_miou_plot(const std::string& path, const std::vector<methods::RunResult>& rows, const std::string& title) {
   eval::LineChart c;
   c.title = title;
@@ -185,13 +221,7 @@ void write_miou_plot(const std::string& path, const std::vector<methods::RunResu
     s.colour = eval::series_colour(i);
     c.series.push_back(s);
   }
-  if (!rows.empty()) {
-    const auto& seqs = rows.front().frame_sequence;
-    for (size_t i = 0; i < seqs.size(); ++i)
-      if (i == 0 || seqs[i] != seqs[i - 1])
-        c.marks.push_back({static_cast<int64_t>(i), rows.front().sequences[seqs[i]].name});
-    c.smooth = std::max<int>(3, static_cast<int>(seqs.size() / 60));
-  }
+  if (!rows.empty()) mark_sequences(c, rows.front());
   data::write_png_rgb8(path, eval::render_line_chart(c));
 }
 

@@ -41,12 +41,17 @@ struct ResumeSpec {
   json::Value identity;
   // Collapse guard "FRACTION:FRAMES" (e.g. 0.95:20) or "off".
   std::string collapse_guard = "0.95:20";
+  bool diagnostics = false;  // record the method's diagnostics per frame (RunOptions::diagnostics)
 };
 // Runs one method with a progress line per sequence; returns its result.
 methods::RunResult run_with_progress(
     const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,
     const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame = nullptr,
     const ResumeSpec& resume = {});
+// The diagnostics of one run as two charts beside its mIoU: the accuracy of each analysis label
+// set (path_accuracy) and the queues' pseudo-source share and age (path_queues).
+void write_diagnostics_plots(const std::string& path_accuracy, const std::string& path_queues,
+                             const methods::RunResult& r);
 // The mIoU-over-time chart of several runs (xM, per frame, smoothed), sequence starts marked.
 void write_miou_plot(const std::string& path, const std::vector<methods::RunResult>& rows, const std::string& title);
 // The paper's Table 1 rows of finished runs, labelled by method: adapt and demo print and

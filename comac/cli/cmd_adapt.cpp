@@ -32,7 +32,9 @@ int cmd_adapt(int argc, char** argv) {
       .threads()
       .flag("reverse", "play the sequences in reverse order (the paper's 'rev' rows)")
       .flag("skip-existing", "do nothing when the results JSON exists already (rerunning a table plan runs only what is missing)")
-      .flag("etest", "also re-score every sequence at its end (E-Test)");
+      .flag("etest", "also re-score every sequence at its end (E-Test)")
+      .flag("diagnostics", "record per frame the accuracy of the method's intermediate labels and its queues' "
+                           "state (analysis only; CoMAC), in the JSON and two charts");
   if (!args.parse(argc, argv)) return 0;
   StoragePool::global().set_headroom(args.get_double("headroom"));
   COMAC_CHECK(!args.get("ckpt").empty(), "comac adapt: --ckpt FILE is required");
@@ -67,6 +69,7 @@ int cmd_adapt(int argc, char** argv) {
   for (const std::string& name : split_list(method_list)) {
     ResumeSpec resume;
     resume.collapse_guard = args.get("collapse-guard");
+    resume.diagnostics = args.flag_set("diagnostics");
     if (!args.get("state").empty()) {
       resume.dir = args.get("state") + "/" + name;
       resume.every = args.get_int("state-every");
@@ -108,6 +111,10 @@ int cmd_adapt(int argc, char** argv) {
   meta["checkpoint_sha256"] = sha256_file(args.get("ckpt"), "checkpoint");
   meta["command_line"] = command_line(argc, argv, "comac adapt");
   write_results(out, stem, rows, classes, meta);
+  for (const auto& r : rows)
+    if (!r.diagnostics.empty())
+      write_diagnostics_plots(out + "/" + stem + "_" + r.method + "_diagnostics.png",
+                              out + "/" + stem + "_" + r.method + "_queues.png", r);
   std::printf("\nwrote %s/%s.{json,csv,md}\n", out.c_str(), stem.c_str());
   return 0;
 }

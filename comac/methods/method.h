@@ -18,6 +18,11 @@ struct FrameResult {
   bool updated = false;    // an optimizer step was applied
   bool skipped = false;    // the update was skipped (non-finite loss or gradient)
   double loss = 0.0;       // the adaptation loss (0 when none)
+  // Diagnostics, when asked (Method::set_diagnostics), for analysis only: per-point labels of
+  // the method's intermediate predictions (-100: none at that point), scored against the
+  // ground truth by the runner, and named values (queue ages ...), recorded per frame.
+  std::vector<std::pair<std::string, IntTensor>> analysis_labels;
+  std::vector<std::pair<std::string, double>> analysis_values;
 };
 
 class Method {
@@ -35,11 +40,14 @@ class Method {
   virtual json::Value settings() const = 0;
 
   StageTimer& timer() { return timer_; }
+  // Fill FrameResult's analysis fields (a method without any ignores it).
+  void set_diagnostics(bool on) { diagnostics_ = on; }
   int64_t skipped_updates() const { return skipped_; }
 
  protected:
   StageTimer timer_;
   int64_t skipped_ = 0;
+  bool diagnostics_ = false;
 };
 
 // Methods by name: source, pslabel, tent, lame, xmuda_pl, mmtta, mmtta_rs, cotta, eata, eta, comac.

@@ -53,6 +53,33 @@ void score_step(RunResult& res, const data::Frame& f, const FrameResult& fr, eva
   res.frames++;
 }
 
+// One frame's diagnostics into the run's series (each kept one entry per frame so far).
+void record_diagnostics(RunResult& res, const data::Frame& f, const FrameResult& fr) {
+  auto series = [&](const std::string& name) -> std::vector<double>& {
+    for (auto& s : res.diagnostics)
+      if (s.first == name) return s.second;
+    res.diagnostics.emplace_back(name, std::vector<double>());
+    return res.diagnostics.back().second;
+  };
+  auto put = [&](const std::string& name, double v) {
+    std::vector<double>& s = series(name);
+    s.resize(static_cast<size_t>(res.frames - 1), NAN);  // frames that did not report it
+    s.push_back(v);
+  };
+  for (const auto& [name, labels] : fr.analysis_labels) {
+    COMAC_CHECK(labels.numel() == f.labels.numel(), "diagnostics '", name, "': ", labels.numel(), " labels for ",
+                f.labels.numel(), " points");
+    int64_t n = 0, right = 0;
+    for (int64_t i = 0; i < labels.numel(); ++i) {
+      if (labels[i] == data::kIgnore || f.labels[i] == data::kIgnore) continue;
+      n++;
+      right += labels[i] == f.labels[i];
+    }
+    put(name, n ? static_cast<double>(right) / static_cast<double>(n) : NAN);
+  }
+  for (const auto& [name, v] : fr.analysis_values) put(name, v);
+}
+
 RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stream& stream, const RunOptions& opt) {
   Method* cur = method_in;
   RunResult res;
@@ -65,6 +92,9 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
   RunCursor at;
   CollapseGuard guard(static_cast<bool>(opt.rebuild), opt.collapse_fraction, opt.collapse_frames,
                       opt.collapse_min_points);
+  COMAC_CHECK(!(opt.diagnostics && !opt.state_dir.empty()),
+              "run: diagnostics and a resumable state together are not supported (the series are not in the state)");
+  cur->set_diagnostics(opt.diagnostics);
   if (!opt.state_dir.empty()) {
     std::filesystem::create_directories(opt.state_dir);
     if (load_run_state(opt, res, *cur, at)) stream.seek(res.frames);
@@ -105,6 +135,7 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
     const double ms = timed_step(*cur, f, fr);
     if (opt.on_frame) opt.on_frame(f, fr);
     score_step(res, f, fr, one);
+    if (opt.diagnostics) record_diagnostics(res, f, fr);
     const ClassSpread spread = class_spread(fr);
     res.frame_entropy.push_back(spread.entropy);
     at.in_sequence++;
@@ -118,6 +149,7 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
       res.skipped_updates += cur->skipped_updates();
       *owner = opt.rebuild();
       cur = owner->get();
+      cur->set_diagnostics(opt.diagnostics);
       res.resets.push_back(res.frames);
     }
     if (!opt.state_dir.empty() && opt.state_every > 0 && res.frames % opt.state_every == 0) {
@@ -129,6 +161,7 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
     progress(f.sequence, stream.current_sequence().frames, false);
   }
   finish_sequence();
+  for (auto& s : res.diagnostics) s.second.resize(static_cast<size_t>(res.frames), NAN);
   res.seconds = at.elapsed + seconds_since(t0);
   res.ms_per_frame = res.frames ? 1000.0 * res.seconds / res.frames : 0;
   res.timer = earlier;

@@ -43,6 +43,9 @@ struct RunOptions {
   double collapse_fraction = 0.95;
   int64_t collapse_frames = 20;
   int64_t collapse_min_points = 100;  // frames with fewer points neither count nor break a run
+  // Ask the method for its diagnostics (FrameResult's analysis fields) and record them per
+  // frame in RunResult::diagnostics. Not with state_dir (the series are not in the state).
+  bool diagnostics = false;
 };
 
 struct RunResult {
@@ -59,6 +62,10 @@ struct RunResult {
   double seconds = 0, ms_per_frame = 0;
   int64_t peak_rss_bytes = 0;
   json::Value settings;
+  // Per frame, when asked: the accuracy (0..1) of each analysis label set against the ground
+  // truth over the points it labels (NaN when none), and each analysis value; NaN for a frame
+  // that did not report it. In order of first appearance.
+  std::vector<std::pair<std::string, std::vector<double>>> diagnostics;
 };
 
 RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt = {});

@@ -78,6 +78,7 @@ ComacMethod::ComacMethod(const models::SourceModel& source, const ComacSettings&
     if (s_.renorm_source_samples) renormalize_rows(md.bank);
     md.queues = kernels::ClassQueues(K_, s_.n_q, md.F);
     md.queues.init_from(md.bank);
+    md.provenance = QueueProvenance(K_, s_.n_q);
     md.centroids = Tensor::empty({K_, md.F});
     md.queues.centroids(md.centroids.data());
     if (s_.renorm_centroids) renormalize_rows(md.centroids);
@@ -154,13 +155,17 @@ void ComacMethod::update_queues(int m, const Tensor& anchors, const IntTensor& c
   if (restore) {
     // eq. 13, restoring branch: N_enq pseudo-source features per class; read literally, no
     // target enqueued (enqueue_on_restore: the target's confident features follow them).
-    for (int64_t k = 0; k < K_; ++k) md.queues.restore(k, md.bank.select(k), s_.n_enq, rng_);
+    for (int64_t k = 0; k < K_; ++k) {
+      md.provenance.write(k, md.queues.heads()[k], s_.n_enq, frames_, /*pseudo_source=*/true);
+      md.queues.restore(k, md.bank.select(k), s_.n_enq, rng_);
+    }
     restores_++;
   }
   if (!restore || s_.enqueue_on_restore) {
     // eq. 12: the confident target features of each class, most confident first.
     int64_t row = 0;
     for (int64_t k = 0; k < K_; ++k) {
+      md.provenance.write(k, md.queues.heads()[k], counts[k], frames_, /*pseudo_source=*/false);
       md.queues.enqueue(k, anchors.data() + row * md.F, counts[k]);
       row += counts[k];
     }
@@ -258,6 +263,11 @@ FrameResult ComacMethod::step(const data::Frame& f) {
           cls[row++] = static_cast<int32_t>(k);
         }
       anchors = ag::gather_rows(ag::l2_normalize(so.out[m].features), flat);
+      if (diagnostics_) {  // the confident points, labelled with the class they are enqueued as
+        IntTensor conf = IntTensor::full({n}, data::kIgnore);
+        for (int64_t i = 0; i < flat.numel(); ++i) conf[flat[i]] = cls[i];
+        r.analysis_labels.emplace_back(m == k2D ? "confident_2d" : "confident_3d", conf);
+      }
       if (!s_.no_update) {
         bool restore = restore_step;
         if (s_.gamma_per_class) restore = !s_.no_restore && rng_.uniform() <= s_.p_rs;
@@ -272,6 +282,7 @@ FrameResult ComacMethod::step(const data::Frame& f) {
     }
     loss[m] = lm;
   }
+  if (diagnostics_) add_diagnostics(t, y, r);
   // Step 6: one Adam step per modality that had a loss, teacher EMA (eq. 17).
   ts_.student.opt.update(loss, r, skipped_, timer_);
   ts_.ema_then_restore(static_cast<float>(s_.lambda_s), timer_);
@@ -279,6 +290,34 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   // view and the student's forward.
   timer_.add("3D kernel maps (within the 3D stages)", map_build_ms() - maps_before);
   return r;
+}
+
+// For analysis: the teacher's raw, view-average and iMPA labels per modality, xMPF's, and the
+// queues' age and pseudo-source share (mean over the classes, then per class) after the update.
+void ComacMethod::add_diagnostics(const TeacherOut* t, const IntTensor& y, FrameResult& r) const {
+  for (int m = 0; m < 2; ++m) {
+    if (!t[m].present) continue;
+    const std::string s = m == k2D ? "_2d" : "_3d";
+    r.analysis_labels.emplace_back("teacher" + s, eval::argmax_rows(t[m].p));
+    r.analysis_labels.emplace_back("aug" + s, eval::argmax_rows(t[m].p_aug));
+    r.analysis_labels.emplace_back("impa" + s, eval::argmax_rows(t[m].p_hat));
+  }
+  r.analysis_labels.emplace_back("xmpf", y);
+  for (int m = 0; m < 2; ++m) {
+    const QueueProvenance& q = mod_[m].provenance;
+    const std::string s = m == k2D ? "queue_2d." : "queue_3d.";
+    double age = 0, share = 0;
+    for (int64_t k = 0; k < K_; ++k) {
+      age += q.mean_age(k, frames_);
+      share += q.source_share(k);
+    }
+    r.analysis_values.emplace_back(s + "age", age / K_);
+    r.analysis_values.emplace_back(s + "source_share", share / K_);
+    for (int64_t k = 0; k < K_; ++k) {
+      r.analysis_values.emplace_back(s + "age." + std::to_string(k), q.mean_age(k, frames_));
+      r.analysis_values.emplace_back(s + "source_share." + std::to_string(k), q.source_share(k));
+    }
+  }
 }
 
 double ComacMethod::map_build_ms() {

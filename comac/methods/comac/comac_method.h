@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "comac/methods/comac/comac_settings.h"
+#include "comac/methods/comac/queue_provenance.h"
 #include "comac/methods/common/adapted_model.h"
 #include "comac/methods/common/job_scheduler.h"
 #include "comac/methods/common/view_teacher.h"
@@ -35,6 +36,7 @@ class ComacMethod : public Method {
   int64_t restores() const { return restores_; }
   int64_t enqueues() const { return enqueues_; }
   const models::SourceModel& student() const { return ts_.student.model; }
+  const QueueProvenance& provenance(int modality) const { return mod_[modality].provenance; }
   const models::SourceModel& teacher() const { return ts_.teacher; }
 
  private:
@@ -44,6 +46,7 @@ class ComacMethod : public Method {
     Tensor bank;       // [K, Nq, F]
     Tensor centroids;  // [K, F]
     int64_t F = 0;
+    QueueProvenance provenance;  // for the diagnostics
   };
   // The teacher's view of one modality (eq. 3-7).
   struct TeacherOut {
@@ -66,6 +69,7 @@ class ComacMethod : public Method {
   void teachers(const data::Frame& f, TeacherOut* t);  // both modalities
   void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
   void update_queues(int m, const Tensor& anchors, const IntTensor& counts, bool restore);
+  void add_diagnostics(const TeacherOut* t, const IntTensor& y, FrameResult& r) const;
   double map_build_ms();  // both 3D nets' map-building time so far
 
   ComacSettings s_;
