@@ -8,6 +8,7 @@
 #include "comac/cli/args.h"
 #include "comac/methods/method.h"
 #include "comac/util/sha256.h"
+#include "comac/util/trace.h"
 #include "tensor/storage.h"
 #include "tensor/threads.h"
 
@@ -33,6 +34,8 @@ int cmd_adapt(int argc, char** argv) {
       .flag("reverse", "play the sequences in reverse order (the paper's 'rev' rows)")
       .flag("skip-existing", "do nothing when the results JSON exists already (rerunning a table plan runs only what is missing)")
       .flag("etest", "also re-score every sequence at its end (E-Test)")
+      .option("trace", "", "write a Chrome trace-event JSON of every stage of every frame on every thread to this file "
+                           "(open in ui.perfetto.dev or chrome://tracing)")
       .flag("diagnostics", "record per frame the accuracy of the method's intermediate labels and its queues' "
                            "state (analysis only; CoMAC), in the JSON and two charts");
   if (!args.parse(argc, argv)) return 0;
@@ -66,6 +69,10 @@ int cmd_adapt(int argc, char** argv) {
               (long long)(stream.sequences().empty() ? 0 : stream.sequences()[0].frames), num_threads(), build_arch());
   std::printf("adapt settings: %s\n", src.preset.adapt.dump(-1).c_str());
   std::vector<methods::RunResult> rows;
+  if (!args.get("trace").empty()) {
+    trace::start();
+    trace::name_thread("main");
+  }
   for (const std::string& name : split_list(method_list)) {
     ResumeSpec resume;
     resume.collapse_guard = args.get("collapse-guard");
@@ -86,6 +93,12 @@ int cmd_adapt(int argc, char** argv) {
     }
     rows.push_back(run_with_progress(name, src, stream, static_cast<uint64_t>(args.get_int("seed")),
                                      args.flag_set("etest"), nullptr, resume));
+  }
+  if (trace::on()) {
+    trace::stop();
+    const int64_t events = trace::recorded(), dropped = trace::write(args.get("trace"));
+    std::printf("wrote the trace %s: %lld events%s\n", args.get("trace").c_str(), (long long)events,
+                dropped ? str(", ", dropped, " more did not fit (limit) and are not in it").c_str() : "");
   }
   const data::ClassSet& classes = data::class_set(src.preset.classes);
   std::printf("\nxM mIoU %% per sequence (I-Test):\n%s", eval::table_markdown(table_rows(rows, classes)).c_str());

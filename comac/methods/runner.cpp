@@ -10,6 +10,7 @@
 #include "comac/methods/runner/collapse_guard.h"
 #include "comac/methods/runner/etest.h"
 #include "comac/methods/runner/run_state.h"
+#include "comac/util/trace.h"
 #include "tensor/storage.h"
 
 namespace comac::methods {
@@ -22,9 +23,11 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 // One step of the method on a frame, timed, inside the frame's memory bracket; returns ms.
 double timed_step(Method& method, const data::Frame& f, FrameResult& fr) {
   StoragePool::global().begin_frame();
+  const double trace_us = trace::on() ? trace::now_us() : -1.0;
   const auto t0 = Clock::now();
   fr = method.step(f);
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (trace_us >= 0.0) trace::frame(f.sequence, f.index, trace_us, trace::now_us());
   ag::tape().reset();
   StoragePool::global().end_frame();  // measures the frame, keeps headroom (tensor/storage.h)
   return ms;

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "comac/util/trace.h"
+
 namespace comac {
 
 class StageTimer {
@@ -27,15 +29,19 @@ class StageTimer {
 
   class Scope {
    public:
-    Scope(StageTimer& t, const char* name) : t_(t), name_(name), t0_(std::chrono::steady_clock::now()) {}
+    // With a trace on (comac/util/trace.h), the scope is also an event on its thread.
+    Scope(StageTimer& t, const char* name)
+        : t_(t), name_(name), t0_(std::chrono::steady_clock::now()), trace_us_(trace::on() ? trace::now_us() : -1.0) {}
     ~Scope() {
       t_.add(name_, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count());
+      if (trace_us_ >= 0.0) trace::complete(name_, "stage", trace_us_, trace::now_us());
     }
 
    private:
     StageTimer& t_;
     const char* name_;
     std::chrono::steady_clock::time_point t0_;
+    double trace_us_;
   };
 
  private:
