@@ -94,6 +94,18 @@ data::Stream target_stream(const models::Preset& p, const std::string& bench, bo
   return data::Stream(config, o);
 }
 
+json::Value read_cost_profile(const std::string& path) {
+  const json::Value doc = json::parse_file(path);
+  COMAC_CHECK(doc.is_object(), path, ": a cost profile is a JSON object");
+  if (!doc.has("results")) return doc;
+  json::Value out = json::Value::object();
+  for (const json::Value& r : doc.at("results").as_array(path + ": results")) {
+    COMAC_CHECK(r.has("realtime"), path, ": result '", r.at("method").as_string(), "' was not run with --realtime");
+    out[r.at("method").as_string()] = r.at("realtime").at("measured");
+  }
+  return out;
+}
+
 methods::RunResult run_with_progress(
     const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,
     const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame,
@@ -111,6 +123,12 @@ methods::RunResult run_with_progress(
   opt.state_every = resume.every;
   opt.identity = resume.identity;
   opt.diagnostics = resume.diagnostics;
+  opt.realtime_hz = resume.realtime_hz;
+  if (resume.realtime_hz > 0 && !resume.cost_profile.is_null()) {
+    COMAC_CHECK(resume.cost_profile.has(method), "--cost-profile: no costs for method '", method, "'");
+    opt.use_cost_profile = true;
+    opt.cost_profile = methods::FrameCosts::from_json(resume.cost_profile.at(method), "--cost-profile " + method);
+  }
   opt.log = [](const std::string& m) { std::printf("%s\n", m.c_str()); };
   if (resume.collapse_guard != "off") {
     const size_t colon = resume.collapse_guard.find(':');

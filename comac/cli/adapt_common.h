@@ -42,7 +42,12 @@ struct ResumeSpec {
   // Collapse guard "FRACTION:FRAMES" (e.g. 0.95:20) or "off".
   std::string collapse_guard = "0.95:20";
   bool diagnostics = false;  // record the method's diagnostics per frame (RunOptions::diagnostics)
+  double realtime_hz = 0;    // the sensor-rate protocol (RunOptions::realtime_hz), 0: off
+  json::Value cost_profile;  // its per-method costs ({"comac": {"predict_ms", "step_ms"}}), null: wall clock
 };
+// A cost profile for --realtime from a file: either {"method": {"predict_ms": .., "step_ms": ..}}
+// or the results JSON of an earlier --realtime run (each result's measured costs).
+json::Value read_cost_profile(const std::string& path);
 // Runs one method with a progress line per sequence; returns its result.
 methods::RunResult run_with_progress(
     const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,

@@ -34,6 +34,10 @@ int cmd_adapt(int argc, char** argv) {
       .flag("reverse", "play the sequences in reverse order (the paper's 'rev' rows)")
       .flag("skip-existing", "do nothing when the results JSON exists already (rerunning a table plan runs only what is missing)")
       .flag("etest", "also re-score every sequence at its end (E-Test)")
+      .option("realtime", "0", "sensor-rate protocol at HZ: a frame arriving while the method is busy is only "
+                               "predicted; reports adapted share and latency p50 / p99 (0: off)")
+      .option("cost-profile", "", "with --realtime: per-frame costs from this file (a results JSON of an earlier "
+                                  "--realtime run, or {method: {predict_ms, step_ms}}) instead of the wall clock")
       .option("trace", "", "write a Chrome trace-event JSON of every stage of every frame on every thread to this file "
                            "(open in ui.perfetto.dev or chrome://tracing)")
       .flag("diagnostics", "record per frame the accuracy of the method's intermediate labels and its queues' "
@@ -68,6 +72,11 @@ int cmd_adapt(int argc, char** argv) {
               (long long)stream.sequences().size(),
               (long long)(stream.sequences().empty() ? 0 : stream.sequences()[0].frames), num_threads(), build_arch());
   std::printf("adapt settings: %s\n", src.preset.adapt.dump(-1).c_str());
+  const double realtime_hz = args.get_double("realtime");
+  COMAC_CHECK(realtime_hz >= 0, "comac adapt: --realtime ", realtime_hz, ", expected a rate in Hz (0: off)");
+  COMAC_CHECK(args.get("cost-profile").empty() || realtime_hz > 0, "comac adapt: --cost-profile needs --realtime HZ");
+  const json::Value cost_profile =
+      args.get("cost-profile").empty() ? json::Value() : read_cost_profile(args.get("cost-profile"));
   std::vector<methods::RunResult> rows;
   if (!args.get("trace").empty()) {
     trace::start();
@@ -77,6 +86,8 @@ int cmd_adapt(int argc, char** argv) {
     ResumeSpec resume;
     resume.collapse_guard = args.get("collapse-guard");
     resume.diagnostics = args.flag_set("diagnostics");
+    resume.realtime_hz = realtime_hz;
+    resume.cost_profile = cost_profile;
     if (!args.get("state").empty()) {
       resume.dir = args.get("state") + "/" + name;
       resume.every = args.get_int("state-every");
@@ -102,6 +113,18 @@ int cmd_adapt(int argc, char** argv) {
   }
   const data::ClassSet& classes = data::class_set(src.preset.classes);
   std::printf("\nxM mIoU %% per sequence (I-Test):\n%s", eval::table_markdown(table_rows(rows, classes)).c_str());
+  if (realtime_hz > 0) {
+    std::printf("\nsensor-rate protocol, %g Hz (%s clock): frames adapted on, and latency from arrival to labels\n"
+                "| Method | xM mIoU | adapted | p50 ms | p99 ms |\n|---|---|---|---|---|\n",
+                realtime_hz, cost_profile.is_null() ? "wall" : "profile");
+    const std::vector<eval::TableRow> table = table_rows(rows, classes);
+    for (size_t i = 0; i < rows.size(); ++i) {
+      const json::Value& rt = rows[i].realtime;
+      std::printf("| %s | %.1f | %.0f%% | %.1f | %.1f |\n", rows[i].method.c_str(), table[i].avg,
+                  100 * rt.at("adapted_share").as_number(), rt.at("latency_p50_ms").as_number(),
+                  rt.at("latency_p99_ms").as_number());
+    }
+  }
   for (auto& r : rows) {
     std::printf("\nper-frame cost of %s (%d threads), peak RSS %.0f MB, %lld skipped updates:\n%s", r.method.c_str(),
                 num_threads(), r.peak_rss_bytes / 1048576.0, (long long)r.skipped_updates,

@@ -2,9 +2,11 @@
 // collapse guard, E-Test and the JSON and cost reports (run_report).
 #include "comac/methods/runner.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <memory>
 
 #include "autograd/tape.h"
 #include "comac/methods/runner/collapse_guard.h"
@@ -31,6 +33,25 @@ double timed_step(Method& method, const data::Frame& f, FrameResult& fr) {
   ag::tape().reset();
   StoragePool::global().end_frame();  // measures the frame, keeps headroom (tensor/storage.h)
   return ms;
+}
+
+// A prediction only (a frame the sensor-rate protocol does not adapt on), timed likewise.
+double timed_predict(Method& method, const data::Frame& f, FrameResult& fr) {
+  StoragePool::global().begin_frame();
+  const double trace_us = trace::on() ? trace::now_us() : -1.0;
+  const auto t0 = Clock::now();
+  fr = method.predict(f);
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (trace_us >= 0.0) trace::frame(f.sequence, f.index, trace_us, trace::now_us());
+  ag::tape().reset();
+  StoragePool::global().end_frame();
+  return ms;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
 }
 
 // Scores a frame's prediction into its sequence (and the method's pseudo-labels, when it
@@ -98,6 +119,12 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
   COMAC_CHECK(!(opt.diagnostics && !opt.state_dir.empty()),
               "run: diagnostics and a resumable state together are not supported (the series are not in the state)");
   cur->set_diagnostics(opt.diagnostics);
+  COMAC_CHECK(!(opt.realtime_hz > 0 && !opt.state_dir.empty()),
+              "run: the sensor-rate protocol and a resumable state together are not supported (the clock is not in "
+              "the state)");
+  std::unique_ptr<RealtimeClock> clock;
+  if (opt.realtime_hz > 0) clock = std::make_unique<RealtimeClock>(opt.realtime_hz);
+  std::vector<double> measured_predict, measured_step;
   if (!opt.state_dir.empty()) {
     std::filesystem::create_directories(opt.state_dir);
     if (load_run_state(opt, res, *cur, at)) stream.seek(res.frames);
@@ -135,7 +162,15 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
       seq_ms = 0;
     }
     FrameResult fr;
-    const double ms = timed_step(*cur, f, fr);
+    double ms = 0;
+    if (clock) {
+      const bool adapt = clock->adapt_next();
+      ms = adapt ? timed_step(*cur, f, fr) : timed_predict(*cur, f, fr);
+      (adapt ? measured_step : measured_predict).push_back(ms);
+      clock->finish(adapt, !opt.use_cost_profile ? ms : adapt ? opt.cost_profile.step_ms : opt.cost_profile.predict_ms);
+    } else {
+      ms = timed_step(*cur, f, fr);
+    }
     if (opt.on_frame) opt.on_frame(f, fr);
     score_step(res, f, fr, one);
     if (opt.diagnostics) record_diagnostics(res, f, fr);
@@ -171,6 +206,13 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
   res.timer.merge(cur->timer());
   res.skipped_updates += cur->skipped_updates();
   res.peak_rss_bytes = peak_resident_bytes();
+  if (clock) {
+    res.realtime = clock->to_json();
+    res.realtime["clock"] = opt.use_cost_profile ? "profile" : "wall";
+    if (opt.use_cost_profile) res.realtime["profile"] = opt.cost_profile.to_json();
+    // What this machine measured (medians; predict_ms 0 when every frame was adapted on).
+    res.realtime["measured"] = FrameCosts{median(measured_predict), median(measured_step)}.to_json();
+  }
   return res;
 }
 }  // namespace

@@ -10,6 +10,7 @@
 #include "comac/data/stream.h"
 #include "comac/eval/segment_eval.h"
 #include "comac/methods/method.h"
+#include "comac/methods/runner/realtime_clock.h"
 
 namespace comac::methods {
 
@@ -46,6 +47,12 @@ struct RunOptions {
   // Ask the method for its diagnostics (FrameResult's analysis fields) and record them per
   // frame in RunResult::diagnostics. Not with state_dir (the series are not in the state).
   bool diagnostics = false;
+  // The sensor-rate protocol (runner/realtime_clock.h) at this rate, when > 0: frames that
+  // arrive while the method is still busy are only predicted. Each frame's cost is measured,
+  // or, with a profile, the profile's (the same result on any machine). Not with state_dir.
+  double realtime_hz = 0;
+  bool use_cost_profile = false;
+  FrameCosts cost_profile;
 };
 
 struct RunResult {
@@ -66,6 +73,9 @@ struct RunResult {
   // truth over the points it labels (NaN when none), and each analysis value; NaN for a frame
   // that did not report it. In order of first appearance.
   std::vector<std::pair<std::string, std::vector<double>>> diagnostics;
+  // Under the sensor-rate protocol: rate, frames adapted, latency quantiles, the clock
+  // ("wall" or "profile") and the measured median costs (a profile for later runs); else null.
+  json::Value realtime;
 };
 
 RunResult run_method(Method& method, data::Stream& stream, const RunOptions& opt = {});

@@ -27,6 +27,7 @@ json::Value run_json(const RunResult& r, const data::ClassSet& classes) {
   for (double x : r.frame_miou) curve.push_back(std::isnan(x) ? json::Value() : json::Value(100.0 * x));
   v["frame_miou"] = curve;
   if (!r.e_test.empty()) v["e_test"] = eval::scores_json(r.e_test, classes);
+  if (!r.realtime.is_null()) v["realtime"] = r.realtime;
   if (!r.diagnostics.empty()) {  // per frame; accuracies as 0..1, null for a frame without one
     json::Value d = json::Value::object();
     for (const auto& [name, xs] : r.diagnostics) {
