@@ -22,29 +22,17 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// One step of the method on a frame, timed, inside the frame's memory bracket; returns ms.
-double timed_step(Method& method, const data::Frame& f, FrameResult& fr) {
+// The method's step on a frame (or, `adapt` false, its prediction only: a frame the
+// sensor-rate protocol does not adapt on), timed, inside the frame's memory bracket; ms.
+double timed_frame(Method& method, const data::Frame& f, FrameResult& fr, bool adapt = true) {
   StoragePool::global().begin_frame();
   const double trace_us = trace::on() ? trace::now_us() : -1.0;
   const auto t0 = Clock::now();
-  fr = method.step(f);
+  fr = adapt ? method.step(f) : method.predict(f);
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   if (trace_us >= 0.0) trace::frame(f.sequence, f.index, trace_us, trace::now_us());
   ag::tape().reset();
   StoragePool::global().end_frame();  // measures the frame, keeps headroom (tensor/storage.h)
-  return ms;
-}
-
-// A prediction only (a frame the sensor-rate protocol does not adapt on), timed likewise.
-double timed_predict(Method& method, const data::Frame& f, FrameResult& fr) {
-  StoragePool::global().begin_frame();
-  const double trace_us = trace::on() ? trace::now_us() : -1.0;
-  const auto t0 = Clock::now();
-  fr = method.predict(f);
-  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  if (trace_us >= 0.0) trace::frame(f.sequence, f.index, trace_us, trace::now_us());
-  ag::tape().reset();
-  StoragePool::global().end_frame();
   return ms;
 }
 
@@ -165,11 +153,11 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
     double ms = 0;
     if (clock) {
       const bool adapt = clock->adapt_next();
-      ms = adapt ? timed_step(*cur, f, fr) : timed_predict(*cur, f, fr);
+      ms = timed_frame(*cur, f, fr, adapt);
       (adapt ? measured_step : measured_predict).push_back(ms);
       clock->finish(adapt, !opt.use_cost_profile ? ms : adapt ? opt.cost_profile.step_ms : opt.cost_profile.predict_ms);
     } else {
-      ms = timed_step(*cur, f, fr);
+      ms = timed_frame(*cur, f, fr);
     }
     if (opt.on_frame) opt.on_frame(f, fr);
     score_step(res, f, fr, one);

@@ -1,11 +1,40 @@
 // Tiny source models and synthetic frames for method tests (no simulator, no pre-training).
 #pragma once
+#include <string>
+
 #include "comac/data/frame.h"
+#include "comac/data/stream.h"
+#include "comac/methods/method.h"
 #include "comac/models/source_model.h"
 #include "comac/train/source_stats.h"
 #include "tensor/random.h"
 
 namespace comac::test {
+
+// One small simulated sequence of n frames (a 120 x 75 camera, a 64-beam LiDAR).
+inline data::Stream tiny_stream(int64_t n, const std::string& conditions = "day", int seed = 3) {
+  data::StreamConfig cfg = data::parse_stream_config(
+      "stream tiny\nclasses s2s\nimage 120x75\nsequence " + conditions + " seed=" + std::to_string(seed) +
+          " conditions=" + conditions + " lidar=synthia64 camera=wide frames=" + std::to_string(n) + "\n",
+      "tiny stream");
+  return data::Stream(cfg);
+}
+
+// A method that predicts every class alike and adapts nothing: a base for test methods that
+// only count or label (step defaults to predict).
+class UniformMethod : public methods::Method {
+ public:
+  std::string name() const override { return "uniform"; }
+  methods::FrameResult step(const data::Frame& f) override { return predict(f); }
+  methods::FrameResult predict(const data::Frame& f) override {
+    methods::FrameResult r;
+    r.prob3d = Tensor::full({f.num_points(), 11}, 1.0f / 11);
+    return r;
+  }
+  void save_state(ag::Checkpoint&) const override {}
+  void load_state(const ag::Checkpoint&) override {}
+  json::Value settings() const override { return json::Value::object(); }
+};
 
 inline models::Preset tiny_preset() {
   json::Value doc = json::parse(R"({

@@ -13,12 +13,7 @@ using namespace comac;
 
 namespace {
 // One small simulated sequence (night: hard for the source model) of n frames.
-data::Stream tiny_stream(int64_t n) {
-  data::StreamConfig cfg = data::parse_stream_config(
-      "stream tiny\nclasses s2s\nimage 120x75\nsequence night seed=7 conditions=night lidar=synthia64 camera=wide "
-      "frames=" + std::to_string(n) + "\n", "tiny stream");
-  return data::Stream(cfg);
-}
+data::Stream tiny_stream(int64_t n) { return test::tiny_stream(n, "night", 7); }
 }  // namespace
 
 // An adversarial stream: every point of every frame at one place, a black image. Whatever the

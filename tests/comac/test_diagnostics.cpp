@@ -17,18 +17,11 @@ using namespace comac;
 using namespace comac::methods;
 
 namespace {
-data::Stream tiny_stream(int64_t n) {
-  data::StreamConfig cfg = data::parse_stream_config(
-      "stream tiny\nclasses s2s\nimage 120x75\nsequence day seed=3 conditions=day lidar=synthia64 camera=wide "
-      "frames=" + std::to_string(n) + "\n", "tiny stream");
-  return data::Stream(cfg);
-}
 
 // Labels every point with the truth, every other point with the truth shifted by one, nothing
 // (-100), and a value: the frame's number; a "late" set only from the second frame on.
-class LabellingMethod : public Method {
+class LabellingMethod : public test::UniformMethod {
  public:
-  std::string name() const override { return "labelling"; }
   FrameResult step(const data::Frame& f) override {
     FrameResult r = predict(f);
     frames_++;
@@ -42,14 +35,6 @@ class LabellingMethod : public Method {
     r.analysis_values = {{"frame", static_cast<double>(frames_)}};
     return r;
   }
-  FrameResult predict(const data::Frame& f) override {
-    FrameResult r;
-    r.prob3d = Tensor::full({f.num_points(), 11}, 1.0f / 11);
-    return r;
-  }
-  void save_state(ag::Checkpoint&) const override {}
-  void load_state(const ag::Checkpoint&) override {}
-  json::Value settings() const override { return json::Value::object(); }
 
  private:
   int64_t frames_ = 0;
@@ -63,11 +48,11 @@ const std::vector<double>& series(const RunResult& r, const std::string& name) {
 }  // namespace
 
 TEST(RunDiagnostics, AccuracyOfEachLabelSetAgainstTheGroundTruth) {
-  data::Stream stream = tiny_stream(3);
+  data::Stream stream = test::tiny_stream(3);
   // The expected accuracy of "half", counted here frame by frame.
   std::vector<double> want_half;
   {
-    data::Stream s2 = tiny_stream(3);
+    data::Stream s2 = test::tiny_stream(3);
     data::Frame f;
     while (s2.next(f)) {
       int64_t n = 0, right = 0;
@@ -94,13 +79,13 @@ TEST(RunDiagnostics, AccuracyOfEachLabelSetAgainstTheGroundTruth) {
   EXPECT_TRUE(std::isnan(series(r, "late")[0]));
   EXPECT_EQ(series(r, "late")[2], 1.0);
   // Off: nothing recorded, and the method is not asked.
-  data::Stream again = tiny_stream(2);
+  data::Stream again = test::tiny_stream(2);
   LabellingMethod quiet;
   EXPECT_TRUE(run_method(quiet, again).diagnostics.empty());
   // Not with a resumable state.
   RunOptions bad = opt;
   bad.state_dir = "/tmp/comac-diagnostics-state";
-  data::Stream third = tiny_stream(1);
+  data::Stream third = test::tiny_stream(1);
   LabellingMethod m3;
   EXPECT_NE(test::error_text([&] { run_method(m3, third, bad); }).find("diagnostics"), std::string::npos);
 }

@@ -5,6 +5,7 @@
 
 #include "comac/methods/runner.h"
 #include "comac/methods/runner/realtime_clock.h"
+#include "tests/comac/method_fixtures.h"
 #include "tests/support/error_text.h"
 
 using namespace comac;
@@ -55,35 +56,19 @@ TEST(RealtimeClock, AFastStepAdaptsOnEveryFrameAndAHugeOneFallsBehind) {
 }
 
 namespace {
-data::Stream tiny_stream(int64_t n) {
-  data::StreamConfig cfg = data::parse_stream_config(
-      "stream tiny\nclasses s2s\nimage 120x75\nsequence day seed=3 conditions=day lidar=synthia64 camera=wide "
-      "frames=" + std::to_string(n) + "\n", "tiny stream");
-  return data::Stream(cfg);
-}
-
-class CountingMethod : public Method {
+class CountingMethod : public test::UniformMethod {
  public:
-  std::string name() const override { return "counting"; }
   FrameResult step(const data::Frame& f) override {
     steps++;
     return predict(f);
   }
-  FrameResult predict(const data::Frame& f) override {
-    FrameResult r;
-    r.prob3d = Tensor::full({f.num_points(), 11}, 1.0f / 11);
-    return r;
-  }
-  void save_state(ag::Checkpoint&) const override {}
-  void load_state(const ag::Checkpoint&) override {}
-  json::Value settings() const override { return json::Value::object(); }
   int64_t steps = 0;
 };
 }  // namespace
 
 TEST(RealtimeRun, AProfileDecidesWhichFramesAreAdaptedOn) {
   CountingMethod m;
-  data::Stream stream = tiny_stream(6);
+  data::Stream stream = test::tiny_stream(6);
   RunOptions opt;
   opt.realtime_hz = 10;
   opt.use_cost_profile = true;
@@ -96,7 +81,7 @@ TEST(RealtimeRun, AProfileDecidesWhichFramesAreAdaptedOn) {
   EXPECT_EQ(r.realtime.at("clock").as_string(), "profile");
   // Off: every frame is a step.
   CountingMethod all;
-  data::Stream s2 = tiny_stream(4);
+  data::Stream s2 = test::tiny_stream(4);
   RunResult r2 = run_method(all, s2);
   EXPECT_EQ(all.steps, 4);
   EXPECT_TRUE(r2.realtime.is_null());

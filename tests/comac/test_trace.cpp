@@ -15,15 +15,6 @@
 
 using namespace comac;
 
-namespace {
-data::Stream tiny_stream(int64_t n) {
-  data::StreamConfig cfg = data::parse_stream_config(
-      "stream tiny\nclasses s2s\nimage 120x75\nsequence day seed=3 conditions=day lidar=synthia64 camera=wide "
-      "frames=" + std::to_string(n) + "\n", "tiny stream");
-  return data::Stream(cfg);
-}
-}  // namespace
-
 TEST(Trace, EveryStageOfEveryFrameOnItsThread) {
   const int threads_before = num_threads();
   set_num_threads(2);
@@ -35,7 +26,7 @@ TEST(Trace, EveryStageOfEveryFrameOnItsThread) {
   s.rotate = {90};
   s.teachers = methods::JobMode::On;  // the teacher forwards side by side, one thread each
   methods::ComacMethod m(src, s, 1);
-  data::Stream stream = tiny_stream(3);
+  data::Stream stream = test::tiny_stream(3);
   trace::start();
   trace::name_thread("main");
   methods::RunResult r = methods::run_method(m, stream);
