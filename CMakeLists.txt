@@ -88,15 +88,16 @@ if(COMAC_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# ---- install as a CMake package: find_package(comac [COMPONENTS core sim lame]) ----
+# ---- install as a CMake package: find_package(comac [COMPONENTS core sim lame capi]) ----
 # One export set per part, so that the package config loads comac::sim only where Embree is
 # found and comac::lame only where CHOLMOD is (cmake/comacConfig.cmake.in).
 include(CMakePackageConfigHelpers)
 set(comac_export_Core comac_tensor comac_kernels comac_sparse_conv comac_autograd comac_core)
 set(comac_export_Sim comac_sim)
 set(comac_export_Lame comac_lame)
+set(comac_export_Capi comac_capi)
 set(comac_export_All comac_tool comac_lib)
-foreach(part Core Sim Lame All)
+foreach(part Core Sim Lame Capi All)
   install(TARGETS ${comac_export_${part}}
           EXPORT comac${part}Targets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -7,18 +7,20 @@ find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 #   comac_sim   the simulator (data/sim/, Embree); register_simulator() plugs it into Stream
 #   comac_lame  LAME and its CHOLMOD solver (methods/lame/); register_lame() adds it to make_method
 #   comac_tool  the command-line tool's commands (cli/ but main.cpp)
+#   comac_capi  the C API for embedders (capi/comac.h), over the core alone
 #   comac_lib   all of them (comac::comac), as before; comac::register_all() registers both
-comac_add_layer(comac_core DEPS comac_autograd PNG::PNG EXCLUDE "/comac/(cli|data/sim|methods/lame)/")
+comac_add_layer(comac_core DEPS comac_autograd PNG::PNG EXCLUDE "/comac/(cli|capi|data/sim|methods/lame)/")
 comac_add_layer(comac_sim DIR data/sim DEPS comac_core embree)
 comac_add_layer(comac_lame DIR methods/lame DEPS comac_core ${CHOLMOD_LIBRARY})
 target_include_directories(comac_lame PUBLIC ${CHOLMOD_INCLUDE_DIR})  # lame/affinity.h includes cholmod.h
+comac_add_layer(comac_capi DIR capi DEPS comac_core)
 comac_add_layer(comac_tool DIR cli DEPS comac_core comac_sim comac_lame EXCLUDE "/cli/main\\.cpp$")
-foreach(lib core sim lame tool)
+foreach(lib core sim lame tool capi)
   set_target_properties(comac_${lib} PROPERTIES EXPORT_NAME ${lib} OUTPUT_NAME comac_${lib})
 endforeach()
 
 add_library(comac_lib INTERFACE)
-target_link_libraries(comac_lib INTERFACE comac_core comac_sim comac_lame comac_tool)
+target_link_libraries(comac_lib INTERFACE comac_core comac_sim comac_lame comac_tool comac_capi)
 set_target_properties(comac_lib PROPERTIES EXPORT_NAME comac)
 
 add_executable(comac_cli cli/main.cpp)

@@ -28,47 +28,6 @@ std::string git_commit() {
   return s.size() == 40 ? s : "unknown";
 }
 
-void apply_overrides(json::Value& root, const std::string& spec) {
-  size_t start = 0;
-  while (start < spec.size()) {
-    size_t end = spec.find(',', start);
-    if (end == std::string::npos) end = spec.size();
-    const std::string item = spec.substr(start, end - start);
-    start = end + 1;
-    if (item.empty()) continue;
-    const size_t eq = item.find('=');
-    COMAC_CHECK(eq != std::string::npos && eq > 0, "--set: '", item, "' is not key=value");
-    const std::string key = item.substr(0, eq), val = item.substr(eq + 1);
-    json::Value* node = &root;
-    size_t p = 0;
-    while (true) {
-      const size_t dot = key.find('.', p);
-      const std::string part = key.substr(p, dot == std::string::npos ? std::string::npos : dot - p);
-      COMAC_CHECK(!part.empty(), "--set: empty part in key '", key, "'");
-      if (!node->is_object()) *node = json::Value::object();
-      node = &(*node)[part];
-      if (dot == std::string::npos) break;
-      p = dot + 1;
-    }
-    try {
-      *node = json::parse(val, "--set " + key);
-    } catch (const Error&) {
-      *node = json::Value(val);
-    }
-  }
-}
-
-models::SourceModel load_source_for_adapt(const std::string& path) {
-  models::SourceModel m = models::SourceModel::load(path);
-  std::string base = m.preset.name;
-  for (const char* suffix : {"-s2s", "-s2w"})
-    if (base.size() > 4 && base.compare(base.size() - 4, 4, suffix) == 0) base.resize(base.size() - 4);
-  for (const std::string& b : models::builtin_preset_names())
-    if (b == base) m.preset.adapt = models::load_preset(b).adapt;
-  if (!m.preset.adapt.is_object()) m.preset.adapt = json::Value::object();
-  return m;
-}
-
 data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames,
                            uint64_t stream_seed) {
   COMAC_CHECK(bench == "s2s" || bench == "s2w", "--bench '", bench, "': adaptation runs on s2s or s2w");
@@ -110,9 +69,7 @@ methods::RunResult run_with_progress(
     const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,
     const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame,
     const ResumeSpec& resume) {
-  const json::Value settings = source.preset.adapt.is_object() && source.preset.adapt.has(method)
-                                   ? source.preset.adapt.at(method)
-                                   : json::Value();
+  const json::Value settings = models::method_adapt_settings(source.preset, method);
   std::unique_ptr<methods::Method> m = methods::make_method(method, source, settings, seed);
   int64_t rebuilds = 0;
   std::unique_ptr<Progress> bar;

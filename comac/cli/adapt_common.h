@@ -8,6 +8,7 @@
 #include "comac/data/stream.h"
 #include "comac/eval/results_table.h"
 #include "comac/methods/runner.h"
+#include "comac/models/adapt_settings.h"
 #include "comac/models/source_model.h"
 
 namespace comac::cli {
@@ -16,8 +17,7 @@ namespace comac::cli {
 std::string command_line(int argc, char** argv, const std::string& prefix);
 // The git commit of the working directory's repository, or "unknown".
 std::string git_commit();
-// "a.b=1,c.d=true": each value parsed as JSON when it parses, else taken as a string.
-void apply_overrides(json::Value& root, const std::string& spec);
+using models::apply_overrides;  // comac/models/adapt_settings.h
 // Where source models live: the ones the repository ships in checkpoints/<preset>/ (committed),
 // the ones a run pre-trains in its run folder, runs/<preset>/ by default (ignored by git, as
 // is everything under runs/).
@@ -25,10 +25,7 @@ std::string committed_checkpoint(const std::string& preset_name);  // checkpoint
 std::string default_run_folder(const std::string& preset_name);    // runs/<name>
 // The committed checkpoint when there is one, else the run folder's (pre-trained there).
 std::string default_source_checkpoint(const std::string& preset_name);
-// Loads a source checkpoint for adaptation. The adaptation settings come from the current
-// built-in preset of the same name when there is one (so improved defaults reach old
-// checkpoints), else from the checkpoint's own preset.
-models::SourceModel load_source_for_adapt(const std::string& path);
+using models::load_source_for_adapt;
 // The target stream of a benchmark at the checkpoint preset's camera and frame count.
 // stream_seed 1 keeps the benchmark's own scenes; another value draws every simulated
 // sequence's scene afresh from (its seed, stream_seed), the parts of one trajectory alike.

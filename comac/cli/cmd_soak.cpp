@@ -44,7 +44,7 @@ int cmd_soak(int argc, char** argv) {
   while (stream.next(f)) frames.push_back(f);
   COMAC_CHECK(!frames.empty(), "comac soak: the stream has no frames");
   const std::string name = args.get("method");
-  const json::Value settings = src.preset.adapt.has(name) ? src.preset.adapt.at(name) : json::Value();
+  const json::Value settings = models::method_adapt_settings(src.preset, name);
   std::unique_ptr<methods::Method> m = methods::make_method(name, src, settings, 1);
   std::printf("comac soak: %s, %lld frames replaying %zu frames of %s, %d threads\n", name.c_str(), (long long)total,
               frames.size(), args.get("bench").c_str(), num_threads());

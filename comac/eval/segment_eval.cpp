@@ -21,6 +21,14 @@ IntTensor argmax_rows(const Tensor& x) {
   return out;
 }
 
+Tensor fused_probabilities(const Tensor& prob2d, const Tensor& prob3d) {
+  if (!prob2d.defined() || !prob3d.defined()) return prob2d.defined() ? prob2d : prob3d;
+  check_shape(prob3d, prob2d.shape(), "fused_probabilities 3D probabilities");
+  Tensor xm = Tensor::empty(prob2d.shape());
+  for (int64_t i = 0; i < xm.numel(); ++i) xm[i] = 0.5f * (prob2d[i] + prob3d[i]);
+  return xm;
+}
+
 void score_frame(ModalityScores& s, const Tensor& prob2d, const Tensor& prob3d, const IntTensor& labels) {
   const int64_t n = labels.numel();
   if (n == 0) return;
@@ -32,13 +40,7 @@ void score_frame(ModalityScores& s, const Tensor& prob2d, const Tensor& prob3d, 
     check_shape(prob3d, {n, prob3d.size(1)}, "score_frame 3D probabilities");
     s.c3d.add(argmax_rows(prob3d).data(), labels.data(), n);
   }
-  Tensor xm;
-  if (prob2d.defined() && prob3d.defined()) {
-    xm = Tensor::empty(prob2d.shape());
-    for (int64_t i = 0; i < xm.numel(); ++i) xm[i] = 0.5f * (prob2d[i] + prob3d[i]);
-  } else {
-    xm = prob2d.defined() ? prob2d : prob3d;
-  }
+  const Tensor xm = fused_probabilities(prob2d, prob3d);
   if (xm.defined()) s.cxm.add(argmax_rows(xm).data(), labels.data(), n);
 }
 

@@ -26,6 +26,9 @@ struct SequenceScores {
 
 // Argmax of each row of probabilities or logits [N, C].
 IntTensor argmax_rows(const Tensor& x);
+// The cross-modal (xM) prediction: the mean of the 2D and 3D probabilities, or the one defined
+// (undefined when neither is).
+Tensor fused_probabilities(const Tensor& prob2d, const Tensor& prob3d);
 // Adds one frame: softmax probabilities of each modality [N, C] (either may be undefined:
 // the other alone gives xM), the frame's labels [N].
 void score_frame(ModalityScores& s, const Tensor& prob2d, const Tensor& prob3d, const IntTensor& labels);
