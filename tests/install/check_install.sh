@@ -1,18 +1,19 @@
 #!/usr/bin/env bash
-# Installs the build into a temporary prefix and builds three consumer projects against it
+# Installs the build into a temporary prefix and builds four consumer projects against it
 # with find_package(comac): one links comac::comac (everything), one comac::sim and
 # comac::lame, one only comac::core, whose link line and binary must hold neither Embree nor
-# CHOLMOD. Runs them.
+# CHOLMOD, and a C program on comac::capi (the C API), which adapts with the committed
+# checkpoint. Runs them.
 set -euo pipefail
 build_dir=$1 src_dir=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cmake --install "$build_dir" --prefix "$tmp/prefix" >/dev/null
 
-build_consumer() {  # name, CMakeLists template
+build_consumer() {  # name, CMakeLists template, source extension (cpp unless given)
   mkdir -p "$tmp/$1"
   cp "$src_dir/$2" "$tmp/$1/CMakeLists.txt"
-  cp "$src_dir/$1.cpp" "$tmp/$1/"
+  cp "$src_dir/$1.${3:-cpp}" "$tmp/$1/"
   cmake -S "$tmp/$1" -B "$tmp/$1/build" -G Ninja -DCMAKE_PREFIX_PATH="$tmp/prefix" >/dev/null
   cmake --build "$tmp/$1/build" >/dev/null
 }
@@ -41,3 +42,11 @@ if nm -C "$tmp/consumer_core/build/consumer_core" | grep -Eq ' (rtc[A-Z]|cholmod
 fi
 echo "core consumer: no Embree, no CHOLMOD on the link line, in ldd or in the symbols"
 "$tmp/consumer_core/build/consumer_core"
+
+build_consumer consumer_c CMakeLists_c.txt.in c
+if ldd "$tmp/consumer_c/build/consumer_c" | grep -Eiq 'embree|cholmod'; then
+  echo "FAILED: the C API consumer loads Embree or CHOLMOD:" >&2
+  ldd "$tmp/consumer_c/build/consumer_c" >&2
+  exit 1
+fi
+"$tmp/consumer_c/build/consumer_c" "$src_dir/../../checkpoints/embedded/source.ckpt"
