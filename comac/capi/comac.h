@@ -55,9 +55,10 @@ typedef enum comac_modality {
 /* The label of an input point outside the camera's view. */
 #define COMAC_LABEL_NONE (-1)
 
-/* The message of the last failure on `a`, or with a == NULL of the last failure on this thread
- * of a call that had no adapter (comac_adapter_create, or a NULL adapter argument). "" when none.
- * The string lives until the next call on the same adapter (or thread). */
+/* The message of the last call on `a` that failed ("" when the last call succeeded), naming
+ * the function, the argument and the problem; with a == NULL the same for the last call on this
+ * thread without an adapter (comac_adapter_create, or one passed a NULL adapter). The string
+ * lives until the next call on the same adapter (or thread). */
 const char* comac_last_error(const comac_adapter* a);
 
 /* Loads a source checkpoint (comac pretrain's source.ckpt) and builds the adaptation method
@@ -101,7 +102,9 @@ int comac_adapter_num_classes(const comac_adapter* a);
 
 /* The adaptation state (weights, optimizer moments, queues, random generators) to a file, and
  * back into an adapter created with the same checkpoint, method and settings: it then continues
- * bit-identically. */
+ * bit-identically. A state of another method or model is COMAC_ERROR_INVALID_ARGUMENT; after a
+ * failed load the adapter's state is unspecified (load again, or destroy it). The pushed frame
+ * stays; the results of the last step or predict are dropped. */
 comac_status comac_adapter_save_state(const comac_adapter* a, const char* path);
 comac_status comac_adapter_load_state(comac_adapter* a, const char* path);
 

@@ -23,7 +23,7 @@ struct comac_adapter {
   std::unique_ptr<methods::Method> method;
   std::optional<capi::SensorFrame> frame;
   std::optional<methods::FrameResult> result;  // of the pushed frame
-  std::string error;
+  mutable std::string error;  // set by calls that take the adapter as const, too
 };
 
 namespace {
@@ -85,7 +85,7 @@ comac_status guarded_on(A* a, const char* fn, F&& body) noexcept {
     set_error(g_error, fn, "a (the adapter) is NULL");
     return COMAC_ERROR_INVALID_ARGUMENT;
   }
-  return guarded(const_cast<comac_adapter*>(a)->error, fn, [&] { body(*a); });
+  return guarded(a->error, fn, [&] { body(*a); });
 }
 
 void require_readable(const char* path, const char* what) {
