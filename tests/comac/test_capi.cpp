@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "comac/capi/comac.h"
@@ -310,6 +311,15 @@ TEST_F(CApi, CreationErrorsNameTheProblem) {
   st = comac_adapter_create(c, "tent", "tent.lr=-1", 1, &a);
   expect_error(st, COMAC_ERROR_INVALID_ARGUMENT, nullptr, "lr");
   EXPECT_EQ(a, nullptr);
+}
+
+TEST_F(CApi, CreationErrorsAreKeptPerThread) {
+  comac_adapter* a = nullptr;
+  EXPECT_EQ(comac_adapter_create(ckpt_.c_str(), "no_such_method", nullptr, 1, &a), COMAC_ERROR_INVALID_ARGUMENT);
+  std::string other = "unset";
+  std::thread([&] { other = comac_last_error(nullptr); }).join();
+  EXPECT_EQ(other, "");  // another thread has had no failure
+  EXPECT_NE(std::string(comac_last_error(nullptr)).find("no_such_method"), std::string::npos);
 }
 
 TEST_F(CApi, CallErrorsNameTheProblem) {
