@@ -45,7 +45,9 @@ typedef enum comac_status {
 } comac_status;
 
 /* Which prediction to read: the cross-modal one (mean of the 2D and 3D probabilities, the 3D
- * alone for a frame without image), the camera network's or the LiDAR network's. */
+ * alone for a frame without image), the camera network's or the LiDAR network's. Functions
+ * take it as an int (one of these values; anything else is COMAC_ERROR_INVALID_ARGUMENT):
+ * an out-of-range value in an enum parameter would be undefined behaviour in C++. */
 typedef enum comac_modality {
   COMAC_MODALITY_FUSED = 0,
   COMAC_MODALITY_2D = 1,
@@ -92,10 +94,10 @@ comac_status comac_adapter_predict(comac_adapter* a);
 
 /* The last step's or predict's per-point labels (argmax of `modality`'s probabilities), n = the
  * pushed frame's point count; COMAC_LABEL_NONE for points out of view. */
-comac_status comac_adapter_labels(const comac_adapter* a, comac_modality modality, int32_t* out, int64_t n);
+comac_status comac_adapter_labels(const comac_adapter* a, int modality, int32_t* out, int64_t n);
 /* The same as probabilities, n x classes row-major, classes = comac_adapter_num_classes;
  * a row of zeros for a point out of view. COMAC_MODALITY_2D needs a frame with an image. */
-comac_status comac_adapter_probabilities(const comac_adapter* a, comac_modality modality, float* out, int64_t n,
+comac_status comac_adapter_probabilities(const comac_adapter* a, int modality, float* out, int64_t n,
                                          int classes);
 /* The number of classes the source model predicts (11 for comac's benchmarks); 0 for NULL. */
 int comac_adapter_num_classes(const comac_adapter* a);

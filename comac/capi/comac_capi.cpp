@@ -108,7 +108,7 @@ json::Value method_settings(const models::Preset& preset, const std::string& met
 }
 
 // The result's probabilities of `modality` [points in view, C] (undefined: no point in view).
-Tensor modality_probabilities(const comac_adapter& a, comac_modality modality) {
+Tensor modality_probabilities(const comac_adapter& a, int modality) {
   require(modality >= COMAC_MODALITY_FUSED && modality <= COMAC_MODALITY_3D, "modality", "is not a comac_modality");
   if (!a.result) fail(COMAC_ERROR_STATE, "no prediction yet: call comac_adapter_step or comac_adapter_predict");
   const methods::FrameResult& r = *a.result;
@@ -183,7 +183,7 @@ comac_status comac_adapter_push_frame(comac_adapter* a, const float* points, int
 comac_status comac_adapter_step(comac_adapter* a) { return run(a, "comac_adapter_step", true); }
 comac_status comac_adapter_predict(comac_adapter* a) { return run(a, "comac_adapter_predict", false); }
 
-comac_status comac_adapter_labels(const comac_adapter* a, comac_modality modality, int32_t* out, int64_t n) {
+comac_status comac_adapter_labels(const comac_adapter* a, int modality, int32_t* out, int64_t n) {
   return guarded_on(a, "comac_adapter_labels", [&](const comac_adapter& ad) {
     require(out != nullptr, "out", "is NULL");
     require_points(ad, n);
@@ -195,7 +195,7 @@ comac_status comac_adapter_labels(const comac_adapter* a, comac_modality modalit
   });
 }
 
-comac_status comac_adapter_probabilities(const comac_adapter* a, comac_modality modality, float* out, int64_t n,
+comac_status comac_adapter_probabilities(const comac_adapter* a, int modality, float* out, int64_t n,
                                          int classes) {
   return guarded_on(a, "comac_adapter_probabilities", [&](const comac_adapter& ad) {
     require(out != nullptr, "out", "is NULL");

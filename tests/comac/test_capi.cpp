@@ -375,7 +375,7 @@ TEST_F(CApi, CallErrorsNameTheProblem) {
                "out is NULL");
   expect_error(comac_adapter_labels(a, COMAC_MODALITY_FUSED, labels.data(), s.n - 1), COMAC_ERROR_INVALID_ARGUMENT,
                a, "n is " + std::to_string(s.n - 1) + " but the pushed frame has " + std::to_string(s.n));
-  expect_error(comac_adapter_labels(a, static_cast<comac_modality>(7), labels.data(), s.n),
+  expect_error(comac_adapter_labels(a, 7, labels.data(), s.n),
                COMAC_ERROR_INVALID_ARGUMENT, a, "modality");
   expect_error(comac_adapter_probabilities(a, COMAC_MODALITY_3D, probs.data(), s.n, 10), COMAC_ERROR_INVALID_ARGUMENT,
                a, "classes is 10 but the model predicts 11");
