@@ -36,12 +36,6 @@ double timed_frame(Method& method, const data::Frame& f, FrameResult& fr, bool a
   return ms;
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 // Scores a frame's prediction into its sequence (and the method's pseudo-labels, when it
 // makes them), and appends the frame's own xM mIoU to the curve. `one` is scratch.
 void score_step(RunResult& res, const data::Frame& f, const FrameResult& fr, eval::ModalityScores& one) {
@@ -199,7 +193,7 @@ RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stre
     res.realtime["clock"] = opt.use_cost_profile ? "profile" : "wall";
     if (opt.use_cost_profile) res.realtime["profile"] = opt.cost_profile.to_json();
     // What this machine measured (medians; predict_ms 0 when every frame was adapted on).
-    res.realtime["measured"] = FrameCosts{median(measured_predict), median(measured_step)}.to_json();
+    res.realtime["measured"] = FrameCosts{nearest_rank(measured_predict, 0.5), nearest_rank(measured_step, 0.5)}.to_json();
   }
   return res;
 }

@@ -306,16 +306,17 @@ void ComacMethod::add_diagnostics(const TeacherOut* t, const IntTensor& y, Frame
   for (int m = 0; m < 2; ++m) {
     const QueueProvenance& q = mod_[m].provenance;
     const std::string s = m == k2D ? "queue_2d." : "queue_3d.";
-    double age = 0, share = 0;
+    std::vector<double> age(static_cast<size_t>(K_)), share(static_cast<size_t>(K_));
+    double age_sum = 0, share_sum = 0;
     for (int64_t k = 0; k < K_; ++k) {
-      age += q.mean_age(k, frames_);
-      share += q.source_share(k);
+      age_sum += age[k] = q.mean_age(k, frames_);
+      share_sum += share[k] = q.source_share(k);
     }
-    r.analysis_values.emplace_back(s + "age", age / K_);
-    r.analysis_values.emplace_back(s + "source_share", share / K_);
+    r.analysis_values.emplace_back(s + "age", age_sum / K_);
+    r.analysis_values.emplace_back(s + "source_share", share_sum / K_);
     for (int64_t k = 0; k < K_; ++k) {
-      r.analysis_values.emplace_back(s + "age." + std::to_string(k), q.mean_age(k, frames_));
-      r.analysis_values.emplace_back(s + "source_share." + std::to_string(k), q.source_share(k));
+      r.analysis_values.emplace_back(s + "age." + std::to_string(k), age[k]);
+      r.analysis_values.emplace_back(s + "source_share." + std::to_string(k), share[k]);
     }
   }
 }

@@ -39,13 +39,14 @@ void RealtimeClock::finish(bool adapted, double cost_ms) {
   frames_++;
 }
 
-double RealtimeClock::latency_quantile(double q) const {
-  if (latency_ms_.empty()) return 0;
-  std::vector<double> s = latency_ms_;
-  std::sort(s.begin(), s.end());
-  const size_t rank = static_cast<size_t>(std::ceil(q * static_cast<double>(s.size())));
-  return s[std::min(s.size() - 1, rank == 0 ? 0 : rank - 1)];
+double nearest_rank(std::vector<double> values, double q) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  const size_t rank = static_cast<size_t>(std::ceil(q * static_cast<double>(values.size())));
+  return values[std::min(values.size() - 1, rank == 0 ? 0 : rank - 1)];
 }
+
+double RealtimeClock::latency_quantile(double q) const { return nearest_rank(latency_ms_, q); }
 
 json::Value RealtimeClock::to_json() const {
   json::Value v = json::Value::object();

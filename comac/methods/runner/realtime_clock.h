@@ -13,6 +13,9 @@
 
 namespace comac::methods {
 
+// The nearest-rank q-quantile of `values` (0 for none): latencies' p50 / p99, median costs.
+double nearest_rank(std::vector<double> values, double q);
+
 // A method's per-frame costs, milliseconds: predict only, and a full adaptation step.
 struct FrameCosts {
   double predict_ms = 0, step_ms = 0;
