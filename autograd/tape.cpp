@@ -9,8 +9,10 @@ namespace comac::ag {
 
 Var::Var(Tensor value, bool requires_grad) {
   size_t cap = 0;
-  void* mem = StoragePool::global().allocate(sizeof(Node), &cap);
+  StoragePool& pool = StoragePool::current();
+  void* mem = pool.allocate(sizeof(Node), &cap);
   n_ = new (mem) Node();
+  n_->pool = &pool;
   n_->value = std::move(value);
   n_->requires_grad = requires_grad;
 }
@@ -23,21 +25,23 @@ Var Var::make(Tensor value, bool requires_grad, const char* op) {
 
 void Var::release() {
   if (n_ && n_->refs.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+    StoragePool* pool = n_->pool;
     n_->~Node();
-    StoragePool::global().release(n_, StoragePool::size_class(sizeof(Node)));
+    pool->release(n_, StoragePool::size_class(sizeof(Node)));
   }
   n_ = nullptr;
 }
 
 namespace detail {
-void* function_alloc(size_t bytes) {
+void* function_alloc(StoragePool& pool, size_t bytes) {
   size_t cap = 0;
-  return StoragePool::global().allocate(bytes, &cap);
+  return pool.allocate(bytes, &cap);
 }
 void function_free(Function* f) {
   size_t cap = StoragePool::size_class(f->size_bytes());
+  StoragePool* pool = f->pool;
   f->~Function();
-  StoragePool::global().release(f, cap);
+  pool->release(f, cap);
 }
 }  // namespace detail
 

@@ -20,10 +20,11 @@ class Function {
   virtual void backward(Node* out) = 0;
   virtual size_t size_bytes() const = 0;
   Var out;
+  StoragePool* pool = nullptr;  // the pool it came from (freed there)
 };
 
 namespace detail {
-void* function_alloc(size_t bytes);
+void* function_alloc(StoragePool& pool, size_t bytes);
 void function_free(Function* f);
 template <class Fn>
 class LambdaFunction final : public Function {
@@ -51,8 +52,10 @@ class Tape {
   template <class Fn>
   void record(const Var& out, Fn&& backward) {
     using F = detail::LambdaFunction<std::decay_t<Fn>>;
-    void* mem = detail::function_alloc(sizeof(F));
+    StoragePool& pool = StoragePool::current();
+    void* mem = detail::function_alloc(pool, sizeof(F));
     F* f = new (mem) F(std::forward<Fn>(backward));
+    f->pool = &pool;
     f->out = out;
     fns_.push_back(f);
   }

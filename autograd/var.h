@@ -14,6 +14,7 @@ struct Node {
   bool requires_grad = false;
   const char* op = "leaf";
   std::atomic<int> refs{1};
+  StoragePool* pool = nullptr;  // the pool it came from (released there)
   // The gradient buffer, zero-initialised on first use: backward kernels accumulate into it.
   Tensor& grad_buffer() {
     if (!grad.defined()) grad = Tensor::zeros(value.shape());

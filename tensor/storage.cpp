@@ -76,6 +76,15 @@ StoragePool& StoragePool::global() {
   return *pool;
 }
 
+namespace {
+thread_local StoragePool* t_current = nullptr;  // null: global()
+}
+
+StoragePool& StoragePool::current() { return t_current ? *t_current : global(); }
+
+ScopedStoragePool::ScopedStoragePool(StoragePool& pool) : previous_(t_current) { t_current = &pool; }
+ScopedStoragePool::~ScopedStoragePool() { t_current = previous_; }
+
 StoragePool::~StoragePool() {
   for (Chunk* c = chunks_; c;) {
     Chunk* next = c->next;
@@ -368,8 +377,10 @@ void StoragePool::reset_peak() {
 
 Storage* Storage::create(size_t bytes) {
   size_t cap = 0;
-  void* block = StoragePool::global().allocate(bytes + kHeader, &cap);
+  StoragePool& pool = StoragePool::current();
+  void* block = pool.allocate(bytes + kHeader, &cap);
   Storage* s = new (block) Storage();
+  s->pool_ = &pool;
   s->owned_ = true;
   s->bytes_ = bytes;
   s->capacity_ = cap;
@@ -379,8 +390,10 @@ Storage* Storage::create(size_t bytes) {
 
 Storage* Storage::wrap(void* data, size_t bytes) {
   size_t cap = 0;
-  void* block = StoragePool::global().allocate(kHeader, &cap);
+  StoragePool& pool = StoragePool::current();
+  void* block = pool.allocate(kHeader, &cap);
   Storage* s = new (block) Storage();
+  s->pool_ = &pool;
   s->owned_ = false;
   s->bytes_ = bytes;
   s->capacity_ = cap;
@@ -391,8 +404,9 @@ Storage* Storage::wrap(void* data, size_t bytes) {
 void Storage::release() {
   if (refs_.fetch_sub(1, std::memory_order_acq_rel) != 1) return;
   size_t cap = capacity_;
+  StoragePool* pool = pool_;
   this->~Storage();
-  StoragePool::global().release(this, cap);
+  pool->release(this, cap);
 }
 
 }  // namespace comac

@@ -36,8 +36,13 @@ struct PoolStats {
 
 class StoragePool {
  public:
-  static StoragePool& global();  // the pool every Storage uses
-  StoragePool() = default;       // a private pool (tests)
+  static StoragePool& global();  // the pool of every thread that has not chosen another
+  // The calling thread's pool: global() unless a ScopedStoragePool chose another. Storages,
+  // autograd nodes and tape functions come from it and go back to the pool they came from,
+  // whichever thread drops them (the asynchronous mode's adapting thread has its own pool, so
+  // the predicting thread's allocations never wait on its lock).
+  static StoragePool& current();
+  StoragePool() = default;       // a private pool (tests, a thread of its own)
   ~StoragePool();
   StoragePool(const StoragePool&) = delete;
   StoragePool& operator=(const StoragePool&) = delete;
@@ -99,6 +104,19 @@ class StoragePool {
   PoolStats st_;
 };
 
+// Makes `pool` the calling thread's current() pool for its lifetime (then the previous one).
+// The pool must outlive every storage taken from it.
+class ScopedStoragePool {
+ public:
+  explicit ScopedStoragePool(StoragePool& pool);
+  ~ScopedStoragePool();
+  ScopedStoragePool(const ScopedStoragePool&) = delete;
+  ScopedStoragePool& operator=(const ScopedStoragePool&) = delete;
+
+ private:
+  StoragePool* previous_;
+};
+
 // Header of every storage. Owned ones live in a pool block (header, then data at +64);
 // external ones wrap memory they do not own (user buffers, arena memory).
 class Storage {
@@ -119,6 +137,7 @@ class Storage {
   size_t bytes_ = 0;
   size_t capacity_ = 0;
   void* data_ = nullptr;
+  StoragePool* pool_ = nullptr;  // the one it came from (released there)
 };
 
 }  // namespace comac

@@ -14,7 +14,14 @@ namespace comac {
 
 namespace {
 std::atomic<int> g_threads{0};  // 0: not set yet, read from the environment on first use
+thread_local int t_threads = 0;  // this thread's own count (ScopedThreadCount), 0: none
 }
+
+ScopedThreadCount::ScopedThreadCount(int n) : previous_(t_threads) {
+  COMAC_CHECK(n >= 1, "ScopedThreadCount: ", n, " threads; need at least 1");
+  t_threads = n;
+}
+ScopedThreadCount::~ScopedThreadCount() { t_threads = previous_; }
 
 int threads_from_env() {
   const char* env = std::getenv("COMAC_THREADS");
@@ -27,6 +34,7 @@ int threads_from_env() {
 }
 
 int num_threads() {
+  if (t_threads) return t_threads;
   int n = g_threads.load(std::memory_order_relaxed);
   if (n == 0) {
     n = threads_from_env();

@@ -12,6 +12,18 @@ int num_threads();
 int threads_for(int64_t work, int64_t min_per_thread = 32768);
 // Sets the count for comac's own parallel regions and for Eigen's GEMM. n >= 1.
 void set_num_threads(int n);
+// Gives the calling thread its own count for its lifetime (then the previous one), whatever
+// set_num_threads() says: the asynchronous mode's two threads run one core each.
+class ScopedThreadCount {
+ public:
+  explicit ScopedThreadCount(int n);
+  ~ScopedThreadCount();
+  ScopedThreadCount(const ScopedThreadCount&) = delete;
+  ScopedThreadCount& operator=(const ScopedThreadCount&) = delete;
+
+ private:
+  int previous_;
+};
 // Reads COMAC_THREADS (default 2); a value that is not a positive integer is a comac::Error.
 int threads_from_env();
 // Makes idle OpenMP threads sleep instead of spin (OMP_WAIT_POLICY=PASSIVE) unless the user

@@ -65,6 +65,19 @@ json::Value read_cost_profile(const std::string& path) {
   return out;
 }
 
+json::Value read_async_schedules(const std::string& path) {
+  const json::Value doc = json::parse_file(path);
+  COMAC_CHECK(doc.is_object() && doc.has("results"), path, ": expected the results JSON of an earlier --async run");
+  json::Value out = json::Value::object();
+  for (const json::Value& r : doc.at("results").as_array(path + ": results")) {
+    const std::string method = r.at("method").as_string(path + ": method");
+    COMAC_CHECK(r.has("realtime") && r.at("realtime").has("schedule"), path, ": result '", method,
+                "' was not run with --async");
+    out[method] = r.at("realtime").at("schedule");
+  }
+  return out;
+}
+
 methods::RunResult run_with_progress(
     const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,
     const std::function<void(const data::Frame&, const methods::FrameResult&)>& on_frame,
@@ -85,6 +98,15 @@ methods::RunResult run_with_progress(
     COMAC_CHECK(resume.cost_profile.has(method), "--cost-profile: no costs for method '", method, "'");
     opt.use_cost_profile = true;
     opt.cost_profile = methods::FrameCosts::from_json(resume.cost_profile.at(method), "--cost-profile " + method);
+  }
+  opt.async = resume.async;
+  if (resume.async) {
+    opt.make_copy = [&]() { return methods::make_method(method, source, settings, seed); };
+    if (!resume.schedules.is_null()) {
+      COMAC_CHECK(resume.schedules.has(method), "--schedule: no schedule for method '", method, "'");
+      opt.use_schedule = true;
+      opt.schedule = methods::AsyncSchedule::from_json(resume.schedules.at(method), "--schedule " + method);
+    }
   }
   opt.log = [](const std::string& m) { std::printf("%s\n", m.c_str()); };
   if (resume.collapse_guard != "off") {

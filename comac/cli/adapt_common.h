@@ -41,10 +41,14 @@ struct ResumeSpec {
   bool diagnostics = false;  // record the method's diagnostics per frame (RunOptions::diagnostics)
   double realtime_hz = 0;    // the sensor-rate protocol (RunOptions::realtime_hz), 0: off
   json::Value cost_profile;  // its per-method costs ({"comac": {"predict_ms", "step_ms"}}), null: wall clock
+  bool async = false;        // the asynchronous two-core mode (RunOptions::async)
+  json::Value schedules;     // with async: the per-method schedules to follow ({"comac": {...}}), null: none
 };
 // A cost profile for --realtime from a file: either {"method": {"predict_ms": .., "step_ms": ..}}
 // or the results JSON of an earlier --realtime run (each result's measured costs).
 json::Value read_cost_profile(const std::string& path);
+// The schedules of an earlier --async run, from its results JSON: {"method": schedule}.
+json::Value read_async_schedules(const std::string& path);
 // Runs one method with a progress line per sequence; returns its result.
 methods::RunResult run_with_progress(
     const std::string& method, const models::SourceModel& source, data::Stream& stream, uint64_t seed, bool e_test,

@@ -38,6 +38,10 @@ int cmd_adapt(int argc, char** argv) {
                                "predicted; reports adapted share and latency p50 / p99 (0: off)")
       .option("cost-profile", "", "with --realtime: per-frame costs from this file (a results JSON of an earlier "
                                   "--realtime run, or {method: {predict_ms, step_ms}}) instead of the wall clock")
+      .flag("async", "with --realtime: the asynchronous two-core mode (one thread predicts every frame on arrival, "
+                     "the other adapts on the newest frame and publishes its weights between predictions; no collapse guard)")
+      .option("schedule", "", "with --async: follow the schedules recorded in this results JSON of an earlier --async "
+                              "run (the same bits as that run)")
       .option("trace", "", "write a Chrome trace-event JSON of every stage of every frame on every thread to this file "
                            "(open in ui.perfetto.dev or chrome://tracing)")
       .flag("diagnostics", "record per frame the accuracy of the method's intermediate labels and its queues' "
@@ -77,6 +81,13 @@ int cmd_adapt(int argc, char** argv) {
   COMAC_CHECK(args.get("cost-profile").empty() || realtime_hz > 0, "comac adapt: --cost-profile needs --realtime HZ");
   const json::Value cost_profile =
       args.get("cost-profile").empty() ? json::Value() : read_cost_profile(args.get("cost-profile"));
+  const bool async = args.flag_set("async");
+  COMAC_CHECK(!async || realtime_hz > 0, "comac adapt: --async needs --realtime HZ");
+  COMAC_CHECK(args.get("schedule").empty() || async, "comac adapt: --schedule needs --async");
+  COMAC_CHECK(args.get("schedule").empty() || cost_profile.is_null(),
+              "comac adapt: --schedule and --cost-profile both decide the schedule; give one");
+  const json::Value schedules =
+      args.get("schedule").empty() ? json::Value() : read_async_schedules(args.get("schedule"));
   std::vector<methods::RunResult> rows;
   if (!args.get("trace").empty()) {
     trace::start();
@@ -84,10 +95,15 @@ int cmd_adapt(int argc, char** argv) {
   }
   for (const std::string& name : split_list(method_list)) {
     ResumeSpec resume;
-    resume.collapse_guard = args.get("collapse-guard");
+    // The asynchronous mode has no collapse guard (the copies would need resetting too).
+    COMAC_CHECK(!async || !args.has("collapse-guard") || args.get("collapse-guard") == "off",
+                "comac adapt: --async runs without the collapse guard; drop --collapse-guard or give off");
+    resume.collapse_guard = async ? "off" : args.get("collapse-guard");
     resume.diagnostics = args.flag_set("diagnostics");
     resume.realtime_hz = realtime_hz;
     resume.cost_profile = cost_profile;
+    resume.async = async;
+    resume.schedules = schedules;
     if (!args.get("state").empty()) {
       resume.dir = args.get("state") + "/" + name;
       resume.every = args.get_int("state-every");
@@ -114,9 +130,10 @@ int cmd_adapt(int argc, char** argv) {
   const data::ClassSet& classes = data::class_set(src.preset.classes);
   std::printf("\nxM mIoU %% per sequence (I-Test):\n%s", eval::table_markdown(table_rows(rows, classes)).c_str());
   if (realtime_hz > 0) {
-    std::printf("\nsensor-rate protocol, %g Hz (%s clock): frames adapted on, and latency from arrival to labels\n"
+    std::printf("\nsensor-rate protocol, %g Hz (%s clock%s): frames adapted on, and latency from arrival to labels\n"
                 "| Method | xM mIoU | adapted | p50 ms | p99 ms |\n|---|---|---|---|---|\n",
-                realtime_hz, cost_profile.is_null() ? "wall" : "profile");
+                realtime_hz, !cost_profile.is_null() ? "profile" : !schedules.is_null() ? "schedule" : "wall",
+                async ? ", asynchronous" : "");
     const std::vector<eval::TableRow> table = table_rows(rows, classes);
     for (size_t i = 0; i < rows.size(); ++i) {
       const json::Value& rt = rows[i].realtime;

@@ -38,6 +38,10 @@ class Method {
   virtual void load_state(const ag::Checkpoint& ck) = 0;
   // The settings it runs with (for the results JSON).
   virtual json::Value settings() const = 0;
+  // The models predict() reads that adaptation changes (every parameter and buffer of them):
+  // the asynchronous mode copies them from the adapting instance into predicting ones built
+  // the same way (runner/async_runner.h). None: the prediction never changes.
+  virtual std::vector<models::SourceModel*> prediction_models() { return {}; }
 
   StageTimer& timer() { return timer_; }
   // Fill FrameResult's analysis fields (a method without any ignores it).

@@ -9,8 +9,10 @@
 #include <memory>
 
 #include "autograd/tape.h"
+#include "comac/methods/runner/async_runner.h"
 #include "comac/methods/runner/collapse_guard.h"
 #include "comac/methods/runner/etest.h"
+#include "comac/methods/runner/frame_parts.h"
 #include "comac/methods/runner/run_state.h"
 #include "comac/util/trace.h"
 #include "tensor/storage.h"
@@ -22,71 +24,8 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// The method's step on a frame (or, `adapt` false, its prediction only: a frame the
-// sensor-rate protocol does not adapt on), timed, inside the frame's memory bracket; ms.
-double timed_frame(Method& method, const data::Frame& f, FrameResult& fr, bool adapt = true) {
-  StoragePool::global().begin_frame();
-  const double trace_us = trace::on() ? trace::now_us() : -1.0;
-  const auto t0 = Clock::now();
-  fr = adapt ? method.step(f) : method.predict(f);
-  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  if (trace_us >= 0.0) trace::frame(f.sequence, f.index, trace_us, trace::now_us());
-  ag::tape().reset();
-  StoragePool::global().end_frame();  // measures the frame, keeps headroom (tensor/storage.h)
-  return ms;
-}
-
-// Scores a frame's prediction into its sequence (and the method's pseudo-labels, when it
-// makes them), and appends the frame's own xM mIoU to the curve. `one` is scratch.
-void score_step(RunResult& res, const data::Frame& f, const FrameResult& fr, eval::ModalityScores& one) {
-  eval::SequenceScores& sc = res.sequences.back();
-  eval::score_frame(sc.scores, fr.prob2d, fr.prob3d, f.labels);
-  if (fr.pseudo_label.defined() && fr.pseudo_label.numel() == f.labels.numel()) {
-    // Points the method left without a pseudo-label (-100: filtered out) stay out of its confusion.
-    IntTensor kept = f.labels.clone();
-    for (int64_t i = 0; i < kept.numel(); ++i)
-      if (fr.pseudo_label[i] == data::kIgnore) kept[i] = data::kIgnore;
-    sc.scores.cpl.add(fr.pseudo_label.data(), kept.data(), kept.numel());
-  }
-  one.c2d.clear();
-  one.c3d.clear();
-  one.cxm.clear();
-  eval::score_frame(one, fr.prob2d, fr.prob3d, f.labels);
-  res.frame_miou.push_back(one.cxm.total() ? one.cxm.miou(eval::EmptyClass::Skip) : NAN);
-  res.frame_sequence.push_back(static_cast<int32_t>(res.sequences.size() - 1));
-  sc.frames++;
-  sc.points += f.num_points();
-  res.frames++;
-}
-
-// One frame's diagnostics into the run's series (each kept one entry per frame so far).
-void record_diagnostics(RunResult& res, const data::Frame& f, const FrameResult& fr) {
-  auto series = [&](const std::string& name) -> std::vector<double>& {
-    for (auto& s : res.diagnostics)
-      if (s.first == name) return s.second;
-    res.diagnostics.emplace_back(name, std::vector<double>());
-    return res.diagnostics.back().second;
-  };
-  auto put = [&](const std::string& name, double v) {
-    std::vector<double>& s = series(name);
-    s.resize(static_cast<size_t>(res.frames - 1), NAN);  // frames that did not report it
-    s.push_back(v);
-  };
-  for (const auto& [name, labels] : fr.analysis_labels) {
-    COMAC_CHECK(labels.numel() == f.labels.numel(), "diagnostics '", name, "': ", labels.numel(), " labels for ",
-                f.labels.numel(), " points");
-    int64_t n = 0, right = 0;
-    for (int64_t i = 0; i < labels.numel(); ++i) {
-      if (labels[i] == data::kIgnore || f.labels[i] == data::kIgnore) continue;
-      n++;
-      right += labels[i] == f.labels[i];
-    }
-    put(name, n ? static_cast<double>(right) / static_cast<double>(n) : NAN);
-  }
-  for (const auto& [name, v] : fr.analysis_values) put(name, v);
-}
-
 RunResult run_impl(Method* method_in, std::unique_ptr<Method>* owner, data::Stream& stream, const RunOptions& opt) {
+  if (opt.async) return run_async(*method_in, stream, opt);
   Method* cur = method_in;
   RunResult res;
   res.method = cur->name();

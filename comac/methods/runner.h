@@ -10,6 +10,7 @@
 #include "comac/data/stream.h"
 #include "comac/eval/segment_eval.h"
 #include "comac/methods/method.h"
+#include "comac/methods/runner/async_schedule.h"
 #include "comac/methods/runner/realtime_clock.h"
 
 namespace comac::methods {
@@ -53,6 +54,14 @@ struct RunOptions {
   double realtime_hz = 0;
   bool use_cost_profile = false;
   FrameCosts cost_profile;
+  // The asynchronous mode (runner/async_runner.h), with realtime_hz: one thread predicts every
+  // frame on arrival with the newest published weights while the other adapts on the newest
+  // frame. make_copy builds the predicting copies (the same method again). The schedule is the
+  // wall clock's, or planned from cost_profile (use_cost_profile), or `schedule` (use_schedule).
+  bool async = false;
+  std::function<std::unique_ptr<Method>()> make_copy;
+  bool use_schedule = false;
+  AsyncSchedule schedule;
 };
 
 struct RunResult {

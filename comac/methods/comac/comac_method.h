@@ -29,6 +29,7 @@ class ComacMethod : public Method {
   void save_state(ag::Checkpoint& ck) const override;
   void load_state(const ag::Checkpoint& ck) override;
   json::Value settings() const override { return s_.to_json(); }
+  std::vector<models::SourceModel*> prediction_models() override { return {&ts_.teacher}; }
 
   // For tests and the cost table.
   const kernels::ClassQueues& queues(int modality) const { return mod_[modality].queues; }

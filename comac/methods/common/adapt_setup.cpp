@@ -49,6 +49,18 @@ void copy_buffers(const models::SourceModel& from, models::SourceModel& to) {
   }
 }
 
+void copy_weights_and_buffers(const models::SourceModel& from, models::SourceModel& to) {
+  copy_buffers(from, to);
+  const ag::Module* src[2] = {from.net2d.get(), from.net3d.get()};
+  const ag::Module* dst[2] = {to.net2d.get(), to.net3d.get()};
+  for (int n = 0; n < 2; ++n) {
+    const auto& a = src[n]->parameter_list();
+    const auto& b = dst[n]->parameter_list();
+    COMAC_CHECK(a.size() == b.size(), "copy_weights_and_buffers: ", a.size(), " parameters into ", b.size());
+    for (size_t i = 0; i < a.size(); ++i) b[i]->value().copy_from(a[i]->value());
+  }
+}
+
 EmaPairs::EmaPairs(const models::SourceModel& teacher, const models::SourceModel& student) {
   pair(*teacher.net2d, *student.net2d, "net2d");
   pair(*teacher.net3d, *student.net3d, "net3d");

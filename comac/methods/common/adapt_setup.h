@@ -29,6 +29,9 @@ void prepare_frozen(models::SourceModel& m, bool eval_norm = false);
 void set_norm_mode(models::SourceModel& m, ag::NormMode mode, float mix_momentum = 0.0f);
 // to <- from for every buffer (BN running statistics) of both networks; same architecture.
 void copy_buffers(const models::SourceModel& from, models::SourceModel& to);
+// Every parameter and buffer value of `from` into `to` (the same architecture), allocating
+// nothing: the asynchronous mode's publication of new weights.
+void copy_weights_and_buffers(const models::SourceModel& from, models::SourceModel& to);
 
 // teacher <- lambda * teacher + (1 - lambda) * student over the parameters that take
 // gradients in the student, paired by name once at construction (a name or shape that differs

@@ -47,6 +47,7 @@ class CottaMethod : public Method {
   void save_state(ag::Checkpoint& ck) const override;
   void load_state(const ag::Checkpoint& ck) override;
   json::Value settings() const override { return s_.to_json(); }
+  std::vector<models::SourceModel*> prediction_models() override { return {&ts_.teacher}; }
   const models::SourceModel& student() const { return ts_.student.model; }
   const models::SourceModel& anchor() const { return anchor_; }
   int64_t augmented_frames(int modality) const { return augmented_[modality]; }

@@ -53,6 +53,7 @@ class EataMethod : public Method {
   void save_state(ag::Checkpoint& ck) const override;
   void load_state(const ag::Checkpoint& ck) override;
   json::Value settings() const override { return s_.to_json(); }
+  std::vector<models::SourceModel*> prediction_models() override { return {&m_.model}; }
 
   const models::SourceModel& model() const { return m_.model; }
   // The Fisher information: accumulated sums while collecting, the means once fixed.

@@ -45,6 +45,7 @@ class MmttaMethod : public Method {
   void save_state(ag::Checkpoint& ck) const override;
   void load_state(const ag::Checkpoint& ck) override;
   json::Value settings() const override { return s_.to_json(); }
+  std::vector<models::SourceModel*> prediction_models() override { return {&ts_.teacher}; }
   const models::SourceModel& fast() const { return ts_.student.model; }
   const models::SourceModel& slow() const { return ts_.teacher; }
   int64_t restored() const { return restored_; }

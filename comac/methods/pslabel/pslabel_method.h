@@ -41,6 +41,9 @@ class PslabelMethod : public Method {
   void save_state(ag::Checkpoint& ck) const override;
   void load_state(const ag::Checkpoint& ck) override;
   json::Value settings() const override;
+  std::vector<models::SourceModel*> prediction_models() override {
+    return {s_.labeller == Labeller::Ema ? &ts_.teacher : &ts_.student.model};
+  }
   const models::SourceModel& student() const { return ts_.student.model; }
   const models::SourceModel& teacher() const { return ts_.teacher; }
 

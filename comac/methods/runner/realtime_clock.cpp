@@ -48,16 +48,18 @@ double nearest_rank(std::vector<double> values, double q) {
 
 double RealtimeClock::latency_quantile(double q) const { return nearest_rank(latency_ms_, q); }
 
-json::Value RealtimeClock::to_json() const {
+json::Value realtime_summary(double hz, int64_t frames, int64_t adapted, const std::vector<double>& latency_ms) {
   json::Value v = json::Value::object();
-  v["hz"] = 1000.0 / period_ms_;
-  v["frames"] = frames_;
-  v["adapted_frames"] = adapted_;
-  v["adapted_share"] = frames_ ? static_cast<double>(adapted_) / static_cast<double>(frames_) : 0.0;
-  v["latency_p50_ms"] = latency_quantile(0.5);
-  v["latency_p99_ms"] = latency_quantile(0.99);
-  v["latency_max_ms"] = latency_ms_.empty() ? 0.0 : *std::max_element(latency_ms_.begin(), latency_ms_.end());
+  v["hz"] = hz;
+  v["frames"] = frames;
+  v["adapted_frames"] = adapted;
+  v["adapted_share"] = frames ? static_cast<double>(adapted) / static_cast<double>(frames) : 0.0;
+  v["latency_p50_ms"] = nearest_rank(latency_ms, 0.5);
+  v["latency_p99_ms"] = nearest_rank(latency_ms, 0.99);
+  v["latency_max_ms"] = latency_ms.empty() ? 0.0 : *std::max_element(latency_ms.begin(), latency_ms.end());
   return v;
 }
+
+json::Value RealtimeClock::to_json() const { return realtime_summary(1000.0 / period_ms_, frames_, adapted_, latency_ms_); }
 
 }  // namespace comac::methods

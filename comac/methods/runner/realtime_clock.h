@@ -16,6 +16,10 @@ namespace comac::methods {
 // The nearest-rank q-quantile of `values` (0 for none): latencies' p50 / p99, median costs.
 double nearest_rank(std::vector<double> values, double q);
 
+// The sensor-rate block of a result: hz, frames, adapted frames and share, latency p50 / p99 /
+// max (nearest rank).
+json::Value realtime_summary(double hz, int64_t frames, int64_t adapted, const std::vector<double>& latency_ms);
+
 // A method's per-frame costs, milliseconds: predict only, and a full adaptation step.
 struct FrameCosts {
   double predict_ms = 0, step_ms = 0;

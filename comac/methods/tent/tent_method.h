@@ -28,6 +28,7 @@ class TentMethod : public Method {
   void save_state(ag::Checkpoint& ck) const override;
   void load_state(const ag::Checkpoint& ck) override;
   json::Value settings() const override { return s_.to_json(); }
+  std::vector<models::SourceModel*> prediction_models() override { return {&m_.model}; }
   const models::SourceModel& model() const { return m_.model; }
 
  private:
