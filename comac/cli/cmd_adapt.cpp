@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "comac/cli/adapt_common.h"
+#include "comac/cli/table_plan.h"
 #include "comac/cli/args.h"
 #include "comac/methods/method.h"
 #include "comac/util/sha256.h"
@@ -160,6 +161,7 @@ int cmd_adapt(int argc, char** argv) {
   meta["stream_seed"] = stream_seed;
   meta["frames"] = args.get_int("frames");
   meta["set"] = args.get("set");
+  if (realtime_hz > 0) meta["realtime"] = realtime_label(realtime_hz, async);
   meta["commit"] = git_commit();
   meta["checkpoint_sha256"] = sha256_file(args.get("ckpt"), "checkpoint");
   meta["command_line"] = command_line(argc, argv, "comac adapt");

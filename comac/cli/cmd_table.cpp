@@ -84,6 +84,8 @@ int cmd_table(int argc, char** argv) {
       .option("ckpt-s2w", "", "source checkpoint for s2w (default: checkpoints/<preset>-s2w/source.ckpt, else runs/<preset>-s2w/source.ckpt)")
       .option("frames", "0", "frames per sequence (0: the preset's)")
       .option("set", "", "settings overrides for every run, e.g. tent.lr=1e-4")
+      .option("realtime", "0", "every run under the sensor-rate protocol at HZ (comac adapt --realtime; 0: off)")
+      .flag("async", "with --realtime: every run in the asynchronous two-core mode (comac adapt --async)")
       .option("seeds", "1", "seeds, e.g. 1,2,3: every row runs once per seed and shows mean ± std")
       .option("seed-of", "method", "what --seeds vary: method (its random draws), stream (the simulated scenes) or both")
       .option("jobs", "1", "runs at once, each pinned to its own CPUs")
@@ -132,6 +134,10 @@ int cmd_table(int argc, char** argv) {
   // 2. The plan.
   req.set = args.get("set");
   req.frames = args.get_int("frames");
+  req.realtime_hz = args.get_double("realtime");
+  req.async = args.flag_set("async");
+  COMAC_CHECK(req.realtime_hz >= 0, "comac table: --realtime ", req.realtime_hz, ", expected a rate in Hz (0: off)");
+  COMAC_CHECK(!req.async || req.realtime_hz > 0, "comac table: --async needs --realtime HZ");
   req.main_rows = !args.flag_set("only-ablations");
   req.reversed_rows = !args.flag_set("no-rev");
   req.ablations = args.flag_set("ablations") || args.flag_set("only-ablations");

@@ -1,5 +1,7 @@
 #include "comac/cli/table_plan.h"
 
+#include <cstdio>
+
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
@@ -71,6 +73,13 @@ const char* const kResultFields[] = {"set", "frames", "checkpoint_sha256", "comm
                                      "build.arch", "build.simd", "build.embree_isa"};
 }  // namespace
 
+std::string realtime_label(double hz, bool async) {
+  if (hz <= 0) return "";
+  char s[32];
+  std::snprintf(s, sizeof s, "%g", hz);
+  return std::string(s) + (async ? " async" : "");
+}
+
 std::string PlannedRun::cell() const { return bench + (reverse ? "-rev" : "") + "_" + label; }
 
 json::Value PlannedRun::identity() const {
@@ -88,6 +97,7 @@ json::Value PlannedRun::identity() const {
   v["build.arch"] = arch;
   v["build.simd"] = simd;
   v["build.embree_isa"] = embree_isa;
+  if (!realtime.empty()) v["realtime"] = realtime;
   return v;
 }
 
@@ -102,6 +112,10 @@ std::vector<std::string> PlannedRun::adapt_args(const std::string& runs_dir) con
                                 "--label", label,            "--out",   runs_dir, "--name", stem(), "--skip-existing"};
   if (!set.empty()) a.insert(a.end(), {"--set", set});
   if (reverse) a.push_back("--reverse");
+  if (!realtime.empty()) {
+    a.insert(a.end(), {"--realtime", realtime.substr(0, realtime.find(' '))});
+    if (realtime.find(" async") != std::string::npos) a.push_back("--async");
+  }
   return a;
 }
 
@@ -114,6 +128,7 @@ json::Value result_identity(const json::Value& doc) {
   for (const char* k : {"bench", "reverse", "label", "seed", "stream_seed"}) v[k] = at_path(doc, k);
   v["method"] = at_path(doc.at("results")[0], "method");
   for (const char* k : kResultFields) v[k] = at_path(doc, k);
+  if (doc.has("realtime")) v["realtime"] = doc.at("realtime");
   return v;
 }
 
@@ -177,6 +192,7 @@ Plan make_plan(const PlanRequest& q, const std::string& runs_dir) {
   for (int64_t s : q.seeds)
     for (PlannedRun r : cells) {
       r.frames = q.frames;
+      r.realtime = realtime_label(q.realtime_hz, q.async);
       r.seed = q.seed_of == "stream" ? 1 : s;
       r.stream_seed = q.seed_of == "method" ? 1 : s;
       r.checkpoint = q.checkpoints.at(r.bench);

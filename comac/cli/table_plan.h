@@ -18,6 +18,9 @@ struct PlannedRun {
   bool reverse = false, ablation = false;
   bool reference = false;  // CoMAC's default run planned only as the ablation table's first row
   int64_t frames = 0;  // as passed to comac adapt (0: the preset's)
+  // The sensor-rate protocol as comac adapt records it ("10", "10 async"; "" off: then absent
+  // from the identity, so tables planned before it keep their hashes).
+  std::string realtime;
   int64_t seed = 1, stream_seed = 1;
   std::string display, type;  // row name and DA type in the table
   // What else the result depends on.
@@ -47,6 +50,8 @@ struct PlanRequest {
   std::map<std::string, std::string> checkpoints;  // bench -> source checkpoint
   std::string set;                                 // overrides for every run
   int64_t frames = 0;
+  double realtime_hz = 0;  // comac adapt --realtime (0: off)
+  bool async = false;      // ... --async
   bool main_rows = true, reversed_rows = true, ablations = false;
   std::vector<int64_t> seeds = {1};
   std::string seed_of = "method";  // what --seeds vary: method, stream or both
@@ -62,6 +67,8 @@ struct Plan {
 // The runs, with this checkout's commit, this build's instruction set and the checkpoints'
 // content hashes.
 Plan make_plan(const PlanRequest& request, const std::string& runs_dir);
+// How a result records the sensor-rate protocol it ran under: "" (off), "10", "10 async".
+std::string realtime_label(double hz, bool async);
 // "1,2,3" -> {1, 2, 3}; empty items are skipped, anything else not a positive integer is an error.
 std::vector<int64_t> parse_seeds(const std::string& list, const std::string& option);
 // Words joined for a POSIX shell, each quoted where it needs it.

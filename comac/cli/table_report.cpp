@@ -130,6 +130,11 @@ void write_table_report(const Plan& plan, const Collection& col, const ReportCon
           std::to_string(q.seeds.size()) + " runs; bold marks a column's best mean only where it beats every "
           "other row by more than the two standard deviations added.\n\n";
   }
+  if (q.realtime_hz > 0)
+    md += std::string("Every run under the sensor-rate protocol at ") + realtime_label(q.realtime_hz, false) +
+          " Hz" + (q.async ? ", in the asynchronous two-core mode" : "") +
+          " (comac adapt --realtime): a frame is scored with the labels it got on arrival; each result's "
+          "`realtime` block holds the frames adapted on and the latency.\n\n";
   if (!missing.empty())
     md += "**Incomplete**: " + std::to_string(missing.size()) + " of " + std::to_string(plan.runs.size()) +
           " planned runs have no result (line of the plan: run):\n\n" + bullets(missing);

@@ -215,5 +215,31 @@ TEST(TablePlan, StreamSeedDrawsNewScenesKeepingTrajectoryParts) {
   }
 }
 
+
+TEST(TablePlan, RealtimeRunsCarryTheProtocolAndMatchTheirResults) {
+  const std::string dir = test::temp_dir("plan-realtime");
+  const Plan plain = small_plan(dir);
+  PlanRequest q = plain.request;
+  q.realtime_hz = 10;
+  q.async = true;
+  const Plan rt = make_plan(q, dir + "/runs");
+  ASSERT_EQ(rt.runs.size(), plain.runs.size());
+  // Off: no realtime entry at all (tables planned before the option keep their hashes).
+  EXPECT_FALSE(plain.runs[1].identity().has("realtime"));
+  EXPECT_EQ(rt.runs[1].identity().at("realtime").as_string(), "10 async");
+  EXPECT_NE(rt.runs[1].hash(), plain.runs[1].hash());
+  EXPECT_EQ(rt.runs[1].key(), plain.runs[1].key());  // the same table cell
+  const std::string line = shell_words(rt.runs[1].adapt_args(dir + "/runs"));
+  EXPECT_NE(line.find("--realtime 10 --async"), std::string::npos) << line;
+  EXPECT_EQ(realtime_label(2.5, false), "2.5");
+  EXPECT_EQ(realtime_label(0, true), "");
+  // A result written under the protocol is the planned run; one without it is not.
+  json::Value doc = result_doc(rt.runs[1]);
+  doc["realtime"] = "10 async";
+  EXPECT_EQ(result_identity(doc).dump(-1), rt.runs[1].identity().dump(-1));
+  EXPECT_EQ(result_identity(result_doc(plain.runs[1])).dump(-1), plain.runs[1].identity().dump(-1));
+  EXPECT_NE(result_identity(result_doc(rt.runs[1])).dump(-1), rt.runs[1].identity().dump(-1));
+}
+
 }  // namespace
 }  // namespace comac::cli
