@@ -172,6 +172,7 @@ RunResult run_async(Method& adapter, data::Stream& stream, const RunOptions& opt
   latency.reserve(static_cast<size_t>(total));
   predict_ms.reserve(static_cast<size_t>(total));
   StageTimer predicting;
+  uint64_t predicting_blocks = 0;
   eval::ModalityScores one;
   const auto run_t0 = Clock::now();
 
@@ -179,6 +180,7 @@ RunResult run_async(Method& adapter, data::Stream& stream, const RunOptions& opt
   try {
     ScopedThreadCount one_core(1);
     int64_t g = 0;          // frames so far in the stream
+    int64_t drives = 0;
     size_t next_step = 0;   // following a schedule: the next step's frame to hand over
     std::vector<data::Frame> drive;
     data::Frame next;
@@ -190,6 +192,7 @@ RunResult run_async(Method& adapter, data::Stream& stream, const RunOptions& opt
       while ((more = stream.next(next)) && next.sequence == drive.front().sequence) drive.push_back(std::move(next));
       res.sequences.emplace_back();
       res.sequences.back().name = drive.front().sequence;
+      const uint64_t blocks_before = StoragePool::current().stats().os_allocations;
       const auto t0 = Clock::now();
       for (size_t i = 0; i < drive.size() && !sh.failed.load(); ++i, ++g) {
         const data::Frame& f = drive[i];
@@ -244,6 +247,8 @@ RunResult run_async(Method& adapter, data::Stream& stream, const RunOptions& opt
         wait_for(sh, [&] { return !sh.frames.fresh() && sh.idle.load(); });
       else  // taking each version as it comes: the adapting thread shows every one
         wait_for(sh, [&] { return (sh.weights.take(), sh.steps_done.load() >= static_cast<int64_t>(next_step)); });
+      // What the predicting thread took from the system while the clock ran (the first drive warms up).
+      if (drives++ > 0) predicting_blocks += StoragePool::current().stats().os_allocations - blocks_before;
       if (opt.progress && !sh.failed.load()) {
         RunProgress p;
         p.sequence = res.sequences.back().name;
@@ -274,6 +279,7 @@ RunResult run_async(Method& adapter, data::Stream& stream, const RunOptions& opt
   res.realtime["clock"] = opt.use_cost_profile ? "profile" : opt.use_schedule ? "schedule" : "wall";
   if (opt.use_cost_profile) res.realtime["profile"] = opt.cost_profile.to_json();
   res.realtime["measured"] = FrameCosts{nearest_rank(predict_ms, 0.5), nearest_rank(sh.step_ms, 0.5)}.to_json();
+  res.realtime["predicting_new_blocks_after_first_drive"] = static_cast<int64_t>(predicting_blocks);
   res.realtime["schedule"] = taken.to_json();
   return res;
 }
