@@ -1,14 +1,11 @@
-// The asynchronous mode for two cores (comac adapt --realtime HZ --async). The calling thread
-// is the predicting one: frames arrive on the clock, each is predicted on arrival by one of
-// three predicting copies of the method with the newest weights published to it, and handed
-// to the adapting thread, which steps the method on the newest frame it was handed whenever
-// it is free and publishes the models predict() reads (Method::prediction_models) into a free
-// copy. Weights change only between two predictions (a prediction never sees half an
-// update); the predicting path takes no lock shared with the adapting thread (the hand-overs
-// are lock-free triple buffers, util/triple_index.h, and the adapting thread allocates from its
-// own storage pool) and, once the pool is warm, allocates nothing from the system. Each thread
-// runs its kernels on one core. Each sequence is a drive: its clock starts with it, and at its
-// end the adapting thread finishes its step before the next one starts.
+// The asynchronous mode for two cores over a stream (comac adapt --realtime HZ --async), on
+// the two threads of runner/async_engine.h. The calling thread is the predicting one: frames
+// arrive on the clock, each is predicted on arrival with the newest weights published to it,
+// and handed to the adapting thread. Weights change only between two predictions (a
+// prediction never sees half an update); the predicting path takes no lock shared with the
+// adapting thread and, once its pool is warm, nothing from the system (the results count it).
+// Each sequence is a drive: recorded before its clock starts, and at its end the adapting
+// thread finishes its step before the next one starts.
 // What timing decides is the schedule (runner/async_schedule.h): recorded on the wall clock,
 // or planned from a cost profile, or given; following a schedule gives the same bits every
 // time, on any machine.
