@@ -19,9 +19,9 @@
  * the image (0 < u < w, 0 < v < h). Every other input point gets COMAC_LABEL_NONE and a row of
  * zero probabilities. Results come back in the input order, one per input point.
  *
- * Adaptation is synchronous: comac_adapter_step runs the optimizer step on the calling thread
- * before it returns. An asynchronous mode (predict now, adapt in the background) is not built
- * yet; it will be a separate set of functions, and comac_adapter_step keeps its meaning.
+ * Adaptation is synchronous by default: comac_adapter_step runs the optimizer step on the
+ * calling thread before it returns. comac_adapter_set_async(a, 1) moves it to a thread of the
+ * adapter's own: comac_adapter_step then predicts at once and adapts in the background.
  *
  * Threads: one adapter is used by one thread at a time; different adapters are independent.
  */
@@ -91,6 +91,17 @@ comac_status comac_adapter_push_frame(comac_adapter* a, const float* points, int
 comac_status comac_adapter_step(comac_adapter* a);
 /* Predicts the pushed frame with the current weights, without adapting. */
 comac_status comac_adapter_predict(comac_adapter* a);
+
+/* The asynchronous mode, for a sensor that does not wait (on = 1; 0: back to synchronous
+ * steps). From then on comac_adapter_step predicts the pushed frame with the newest weights the
+ * adapter's background thread has published, hands the frame to that thread and returns; the
+ * thread adapts on the newest frame handed to it whenever its previous step is done (frames
+ * pushed while it is busy are predicted, not adapted on) and publishes its weights between two
+ * predictions, never during one. Two threads then: the caller's and the adapter's own, each
+ * running the kernels on one core. Switching off, saving and loading wait for the thread's
+ * current step. An error in the background thread is returned by the next call that predicts
+ * (the adapter is then unusable: destroy it). */
+comac_status comac_adapter_set_async(comac_adapter* a, int on);
 
 /* The last step's or predict's per-point labels (argmax of `modality`'s probabilities), n = the
  * pushed frame's point count; COMAC_LABEL_NONE for points out of view. */

@@ -12,18 +12,25 @@
 #include "comac/data/classes.h"
 #include "comac/eval/segment_eval.h"
 #include "comac/methods/method.h"
+#include "comac/methods/runner/async_engine.h"
 #include "comac/models/adapt_settings.h"
 #include "tensor/error.h"
+#include "tensor/threads.h"
 
 using namespace comac;
 
 struct comac_adapter {
   models::SourceModel source;
   std::string method_name;
+  json::Value settings;  // the method's, as built (the asynchronous mode builds it again)
+  uint64_t seed = 0;
   std::unique_ptr<methods::Method> method;
   std::optional<capi::SensorFrame> frame;
   std::optional<methods::FrameResult> result;  // of the pushed frame
   mutable std::string error;  // set by calls that take the adapter as const, too
+  // The asynchronous mode: its two threads (declared last: stopped before the rest goes).
+  std::unique_ptr<methods::AsyncEngine> engine;
+  int64_t frames_async = 0;
 };
 
 namespace {
@@ -137,7 +144,15 @@ comac_status run(comac_adapter* a, const char* fn, bool adapt) {
       ad.result.emplace();
       return;
     }
-    ad.result = adapt ? ad.method->step(ad.frame->frame) : ad.method->predict(ad.frame->frame);
+    if (!ad.engine) {
+      ad.result = adapt ? ad.method->step(ad.frame->frame) : ad.method->predict(ad.frame->frame);
+      return;
+    }
+    ScopedThreadCount one_core(1);  // the other core is the adapting thread's
+    methods::Method& predictor = ad.engine->predictor(ad.frames_async);
+    if (adapt) ad.engine->hand_over(ad.frame->frame, ad.frames_async);
+    ad.frames_async++;
+    ad.result = predictor.predict(ad.frame->frame);
   });
 }
 
@@ -158,7 +173,9 @@ comac_status comac_adapter_create(const char* checkpoint_path, const char* metho
     auto a = std::make_unique<comac_adapter>();
     a->source = models::load_source_for_adapt(checkpoint_path);
     a->method_name = method;
-    a->method = methods::make_method(method, a->source, method_settings(a->source.preset, method, settings), seed);
+    a->settings = method_settings(a->source.preset, method, settings);
+    a->seed = seed;
+    a->method = methods::make_method(method, a->source, a->settings, seed);
     *out = a.release();
   });
 }
@@ -181,6 +198,20 @@ comac_status comac_adapter_push_frame(comac_adapter* a, const float* points, int
 }
 
 comac_status comac_adapter_step(comac_adapter* a) { return run(a, "comac_adapter_step", true); }
+
+comac_status comac_adapter_set_async(comac_adapter* a, int on) {
+  return guarded_on(a, "comac_adapter_set_async", [&](comac_adapter& ad) {
+    require(on == 0 || on == 1, "on", "is neither 0 nor 1");
+    if (on && !ad.engine) {
+      ad.engine = std::make_unique<methods::AsyncEngine>(
+          *ad.method, [&ad] { return methods::make_method(ad.method_name, ad.source, ad.settings, ad.seed); });
+      ad.frames_async = 0;
+    } else if (!on && ad.engine) {
+      std::unique_ptr<methods::AsyncEngine> engine = std::move(ad.engine);
+      engine->drain();  // rethrows the background thread's error, if any
+    }
+  });
+}
 comac_status comac_adapter_predict(comac_adapter* a) { return run(a, "comac_adapter_predict", false); }
 
 comac_status comac_adapter_labels(const comac_adapter* a, int modality, int32_t* out, int64_t n) {
@@ -215,6 +246,7 @@ int comac_adapter_num_classes(const comac_adapter* a) { return a ? data::kNumCla
 comac_status comac_adapter_save_state(const comac_adapter* a, const char* path) {
   return guarded_on(a, "comac_adapter_save_state", [&](const comac_adapter& ad) {
     require(path != nullptr, "path", "is NULL");
+    if (ad.engine) ad.engine->drain();  // the background step in progress belongs to the state
     ag::Checkpoint ck;
     ad.method->save_state(ck);
     try {
@@ -229,7 +261,9 @@ comac_status comac_adapter_load_state(comac_adapter* a, const char* path) {
   return guarded_on(a, "comac_adapter_load_state", [&](comac_adapter& ad) {
     require(path != nullptr, "path", "is NULL");
     require_readable(path, "state file");
+    if (ad.engine) ad.engine->drain();
     ad.method->load_state(ag::Checkpoint::load(path));
+    if (ad.engine) ad.engine->republish();  // the predicting copies take the loaded weights
     ad.result.reset();  // a prediction of the weights before
   });
 }

@@ -281,6 +281,46 @@ void expect_error(comac_status got, comac_status want, const comac_adapter* a, c
   EXPECT_NE(std::string(message).find(needle), std::string::npos) << "'" << message << "' lacks '" << needle << "'";
 }
 
+TEST_F(CApi, AsyncStepsPredictAtOnceAndAdaptInTheBackground) {
+  comac_adapter* a = create("tent");
+  comac_adapter* fresh = create("tent");  // never adapts: the source weights
+  ASSERT_EQ(comac_adapter_set_async(a, 1), COMAC_OK) << comac_last_error(a);
+  // The first frame is predicted before any step can have been published: the source weights.
+  const SensorData s0 = sensor_data(61);
+  ASSERT_EQ(push(a, s0), COMAC_OK);
+  ASSERT_EQ(comac_adapter_step(a), COMAC_OK) << comac_last_error(a);
+  ASSERT_EQ(push(fresh, s0), COMAC_OK);
+  ASSERT_EQ(comac_adapter_predict(fresh), COMAC_OK);
+  const Readout first = read(a, s0.n);
+  EXPECT_EQ(std::memcmp(first.fused.data(), read(fresh, s0.n).fused.data(), first.fused.size() * sizeof(float)), 0);
+  for (uint64_t k = 62; k < 68; ++k) {
+    ASSERT_EQ(push(a, sensor_data(k)), COMAC_OK);
+    ASSERT_EQ(comac_adapter_step(a), COMAC_OK) << comac_last_error(a);
+  }
+  // The state saved while asynchronous waits for the step in progress; switching off too.
+  const std::string state = dir_ + "/async_state.ckpt";
+  ASSERT_EQ(comac_adapter_save_state(a, state.c_str()), COMAC_OK) << comac_last_error(a);
+  ASSERT_EQ(comac_adapter_set_async(a, 0), COMAC_OK) << comac_last_error(a);
+  comac_adapter* b = create("tent");
+  ASSERT_EQ(comac_adapter_load_state(b, state.c_str()), COMAC_OK) << comac_last_error(b);
+  const SensorData s = sensor_data(69);
+  for (comac_adapter* x : {a, b, fresh}) {
+    ASSERT_EQ(push(x, s), COMAC_OK);
+    ASSERT_EQ(comac_adapter_predict(x), COMAC_OK);
+  }
+  const Readout ra = read(a, s.n), rb = read(b, s.n), rf = read(fresh, s.n);
+  EXPECT_EQ(std::memcmp(ra.fused.data(), rb.fused.data(), ra.fused.size() * sizeof(float)), 0);
+  EXPECT_NE(ra.fused, rf.fused);  // it did adapt in the background
+  // Loading a state while asynchronous reaches the predicting copies.
+  ASSERT_EQ(comac_adapter_set_async(fresh, 1), COMAC_OK);
+  ASSERT_EQ(comac_adapter_load_state(fresh, state.c_str()), COMAC_OK) << comac_last_error(fresh);
+  ASSERT_EQ(comac_adapter_predict(fresh), COMAC_OK) << comac_last_error(fresh);
+  const Readout loaded = read(fresh, s.n);
+  EXPECT_EQ(std::memcmp(loaded.fused.data(), rb.fused.data(), rb.fused.size() * sizeof(float)), 0);
+  expect_error(comac_adapter_set_async(a, 2), COMAC_ERROR_INVALID_ARGUMENT, a, "on is neither 0 nor 1");
+  for (comac_adapter* x : {a, b, fresh}) comac_adapter_destroy(x);
+}
+
 TEST_F(CApi, CreationErrorsNameTheProblem) {
   comac_adapter* a = reinterpret_cast<comac_adapter*>(1);
   const char* c = ckpt_.c_str();

@@ -80,6 +80,14 @@ int main(int argc, char** argv) {
   check(comac_adapter_labels(a, COMAC_MODALITY_FUSED, labels, N - 1) == COMAC_ERROR_INVALID_ARGUMENT &&
             strstr(comac_last_error(a), "n is 1999") != NULL,
         "a wrong n is an invalid argument naming it");
+  /* The asynchronous mode: predict at once, adapt on the adapter's own thread. */
+  check(comac_adapter_set_async(a, 1) == COMAC_OK, "set_async on");
+  for (k = 0; k < 3; ++k) {
+    check(comac_adapter_push_frame(a, points, N, 4, image, H, W, P, Tr) == COMAC_OK, "push_frame (async)");
+    check(comac_adapter_step(a) == COMAC_OK, "step (async)");
+  }
+  check(comac_adapter_labels(a, COMAC_MODALITY_FUSED, labels, N) == COMAC_OK, "labels (async)");
+  check(comac_adapter_set_async(a, 0) == COMAC_OK, "set_async off");
   comac_adapter_destroy(a);
   printf("comac C API consumer: %d failure(s)\n", failures);
   return failures == 0 ? 0 : 1;
