@@ -8,11 +8,15 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <thread>
 
 #include "autograd/tape.h"
 #include "comac/methods/runner.h"
+#include "comac/methods/runner/async_engine.h"
 #include "comac/methods/runner/async_schedule.h"
+#include "comac/methods/runner/frame_parts.h"
+#include "tensor/storage.h"
 #include "comac/methods/common/adapt_setup.h"
 #include "comac/util/triple_index.h"
 #include "tests/comac/method_fixtures.h"
@@ -263,6 +267,34 @@ TEST(AsyncRun, AWallClockRunReplayedFromItsScheduleGivesItsBits) {
   data::Stream s2 = test::tiny_stream(12);
   run_method(m2, s2, again);
   expect_same_bits(wall, replay, "replay");
+}
+
+TEST(AsyncRun, ThePredictingPathAllocatesNothingOnceWarm) {
+  // The predicting thread's whole frame (weights, hand-over, prediction in its pool bracket)
+  // after four warm frames: no operator new on that thread, no new block from the system.
+  for (const std::string method : {"tent", "comac"}) {
+    std::unique_ptr<Method> adapter = make_method(method, source(), json::Value(), 5);
+    const std::vector<data::Frame> frames = frames_of(test::tiny_stream(10));
+    AsyncEngine engine(*adapter, [&] { return make_method(method, source(), json::Value(), 5); });
+    uint64_t news = 0, blocks = 0;
+    for (size_t g = 0; g < frames.size(); ++g) {
+      const uint64_t n0 = test::thread_operator_new_calls(), b0 = StoragePool::current().stats().os_allocations;
+      Method& p = engine.predictor(static_cast<int64_t>(g));
+      engine.hand_over(frames[g], static_cast<int64_t>(g));
+      FrameResult fr;
+      timed_frame(p, frames[g], fr, false);
+      fr = FrameResult();
+      if (g >= 4) {
+        news += test::thread_operator_new_calls() - n0;
+        blocks += StoragePool::current().stats().os_allocations - b0;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));  // let the adapting thread publish now and then
+    }
+    engine.drain();
+    EXPECT_GE(engine.step_frames().size(), 1u) << method;
+    EXPECT_EQ(news, 0u) << method;
+    EXPECT_EQ(blocks, 0u) << method;
+  }
 }
 
 namespace {

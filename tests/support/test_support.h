@@ -25,6 +25,8 @@ bool bitwise_equal(const Tensor& a, const Tensor& b);
 // Counts calls of the global operator new in this process (tests that assert a warm loop
 // allocates nothing). Linking this in replaces operator new for the test binary only.
 uint64_t operator_new_calls();
+// The same on the calling thread only.
+uint64_t thread_operator_new_calls();
 // Counts calls of malloc, calloc, realloc and the aligned allocators in this process (Eigen's
 // packing buffers, OpenMP, everything). Linking this in replaces malloc for the test binary.
 uint64_t malloc_calls();
