@@ -26,6 +26,18 @@ struct Geometry {
   }
 };
 
+// One channel's taps of a point whose window lies inside the map, with the window's size and
+// the pre-op's presence known at compile time: the UNet's last conv is 3 x 3 and gathers
+// 2.4M taps a forward (8.4k points x 288), where the run-time loops cost ~7 cycles a tap.
+template <int64_t Kh, int64_t Kw, bool Op>
+inline void taps_inside(float* dst, const float* src, int64_t W, float sc, float sh) {
+  for (int64_t ky = 0; ky < Kh; ++ky)
+    for (int64_t kx = 0; kx < Kw; ++kx) {
+      const float v = src[ky * W + kx];
+      dst[ky * Kw + kx] = Op ? std::max(v * sc + sh, 0.0f) : v;
+    }
+}
+
 // One point's taps of channels [c0, c1) into dst (Kh * Kw per channel), zero outside the map;
 // the pre-op applies to the map's values only (the zero padding stays zero).
 void gather_point(float* dst, const float* xa, const float* xb, int64_t r, int64_t q, int64_t c0, int64_t c1,
@@ -36,7 +48,12 @@ void gather_point(float* dst, const float* xa, const float* xb, int64_t r, int64
     const float* x = g.plane(xa, xb, c);
     const bool op = pre.scale && c >= pre.first;
     const float sc = op ? pre.scale[c - pre.first] : 1.0f, sh = op ? pre.shift[c - pre.first] : 0.0f;
-    if (inside) {  // the common case: no bounds to test
+    if (inside && s.Kh == 3 && s.Kw == 3) {  // the common case: no bounds to test
+      const float* src = x + r * s.W + q;
+      op ? taps_inside<3, 3, true>(dst, src, s.W, sc, sh) : taps_inside<3, 3, false>(dst, src, s.W, sc, sh);
+      continue;
+    }
+    if (inside) {
       const float* src = x + r * s.W + q;
       for (int64_t ky = 0; ky < s.Kh; ++ky)
         for (int64_t kx = 0; kx < s.Kw; ++kx) {
