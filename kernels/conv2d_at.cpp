@@ -115,25 +115,12 @@ void scatter(float* dxa, float* dxb, const float* cols, int64_t ld, const int32_
   }
 }
 
-// The points in map order (row, then column; ties in index order): consecutive points of a
-// block are neighbours that read the same lines of each input plane, where points in LiDAR
-// scan order or at random would each miss the cache 3 x 3 times per channel. A counting sort
-// by row, then each row's few points by column. In the caller's arena scratch.
-const int32_t* pixel_order(const int32_t* pixels, int64_t M, int64_t H, Arena& arena) {
-  int32_t* start = arena.alloc<int32_t>(static_cast<size_t>(H + 1));
+// The points in map order (conv2d_at_point_order) in the caller's arena scratch: consecutive
+// points of a block are neighbours that read the same lines of each input plane, where points
+// in LiDAR scan order or at random would each miss the cache 3 x 3 times per channel.
+const int32_t* pixel_order(const int32_t* pixels, int64_t M, int64_t H, int64_t W, Arena& arena) {
   int32_t* order = arena.alloc<int32_t>(static_cast<size_t>(std::max<int64_t>(M, 1)));
-  std::fill(start, start + H + 1, 0);
-  for (int64_t m = 0; m < M; ++m) ++start[pixels[2 * m] + 1];
-  for (int64_t r = 0; r < H; ++r) start[r + 1] += start[r];
-  for (int64_t m = 0; m < M; ++m) order[start[pixels[2 * m]]++] = static_cast<int32_t>(m);
-  // start[r] is now the end of row r's run (and the beginning of row r + 1's).
-  int64_t begin = 0;
-  for (int64_t r = 0; r < H; ++r) {
-    std::sort(order + begin, order + start[r], [pixels](int32_t a, int32_t b) {
-      return pixels[2 * a + 1] != pixels[2 * b + 1] ? pixels[2 * a + 1] < pixels[2 * b + 1] : a < b;
-    });
-    begin = start[r];
-  }
+  conv2d_at_point_order(order, pixels, M, H, W);
   return order;
 }
 
@@ -147,6 +134,24 @@ const float* sorted_rows(const float* dy, const int32_t* order, int64_t M, int64
 int64_t blocks(int64_t M) { return (M + kBlock - 1) / kBlock; }
 int64_t chunks(int64_t Ci) { return (Ci + kChunk - 1) / kChunk; }
 }  // namespace
+
+// Two stable counting sorts (by column, then by row), O(M + H + W): the order by (row, column,
+// index) is a total order, so this is exactly what a comparison sort gives, at a tenth of its
+// cost (it ran once per conv2d_at call, ~0.3 ms for 8.4k points with std::sort per row).
+void conv2d_at_point_order(int32_t* order, const int32_t* pixels, int64_t M, int64_t H, int64_t W) {
+  Arena& arena = thread_arena();
+  Arena::Scope scope(arena);
+  int32_t* start = arena.alloc<int32_t>(static_cast<size_t>(std::max(H, W) + 1));
+  int32_t* by_col = arena.alloc<int32_t>(static_cast<size_t>(std::max<int64_t>(M, 1)));
+  std::fill(start, start + W + 1, 0);  // pass 1: by column, index order within a column
+  for (int64_t m = 0; m < M; ++m) ++start[pixels[2 * m + 1] + 1];
+  for (int64_t c = 0; c < W; ++c) start[c + 1] += start[c];
+  for (int64_t m = 0; m < M; ++m) by_col[start[pixels[2 * m + 1]]++] = static_cast<int32_t>(m);
+  std::fill(start, start + H + 1, 0);  // pass 2: by row, stably
+  for (int64_t m = 0; m < M; ++m) ++start[pixels[2 * m] + 1];
+  for (int64_t r = 0; r < H; ++r) start[r + 1] += start[r];
+  for (int64_t i = 0; i < M; ++i) order[start[pixels[2 * by_col[i]]]++] = by_col[i];
+}
 
 void conv2d_at_check(const Conv2dShape& s, int64_t ca, const int32_t* pixels, int64_t M) {
   conv2d_check(s);
@@ -166,7 +171,7 @@ void conv2d_at_forward(float* y, const float* xa, const float* xb, int64_t ca, c
   const Geometry g(s, ca);
   const int64_t nb = blocks(M);
   Arena::Scope outer(thread_arena());
-  const int32_t* order = pixel_order(pixels, M, s.H, thread_arena());
+  const int32_t* order = pixel_order(pixels, M, s.H, s.W, thread_arena());
 #pragma omp parallel for num_threads(threads_for(M * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
   for (int64_t blk = 0; blk < nb; ++blk) {
     const int64_t p0 = blk * kBlock, B = std::min(kBlock, M - p0);
@@ -211,7 +216,7 @@ void conv2d_at_backward_input(float* dxa, float* dxb, int64_t ca, const float* d
   conv2d_at_check(s, ca, pixels, M);
   const Geometry g(s, ca);
   Arena::Scope outer(thread_arena());
-  const int32_t* order = pixel_order(pixels, M, s.H, thread_arena());
+  const int32_t* order = pixel_order(pixels, M, s.H, s.W, thread_arena());
   over_chunks_and_blocks(dy, M, s, g, order,
                          [&](int64_t c0, int64_t c1, int64_t n, float* dcols, int64_t p0, int64_t B, const float* dyb) {
                            if ((c1 <= ca && !dxa) || (c0 >= ca && !dxb)) return false;  // nothing to write
@@ -227,7 +232,7 @@ void conv2d_at_backward_weight(float* dw, float* db, const float* dy, const floa
   conv2d_at_check(s, ca, pixels, M);
   const Geometry g(s, ca);
   Arena::Scope outer(thread_arena());
-  const int32_t* order = pixel_order(pixels, M, s.H, thread_arena());
+  const int32_t* order = pixel_order(pixels, M, s.H, s.W, thread_arena());
   over_chunks_and_blocks(dy, M, s, g, order,
                          [&](int64_t c0, int64_t c1, int64_t n, float* cols, int64_t p0, int64_t B, const float* dyb) {
                            gather(cols, n, xa, xb, pixels, order, p0, B, c0, c1, g, pre);

@@ -37,6 +37,10 @@ void conv2d_at_backward_input(float* dxa, float* dxb, int64_t ca, const float* d
 void conv2d_at_backward_weight(float* dw, float* db, const float* dy, const float* xa, const float* xb, int64_t ca,
                                const int32_t* pixels, int64_t M, const Conv2dShape& s, const ConvInputPreop& pre = {});
 
+// The order the fast kernels visit the points in: by row, then column, then index (pixels
+// inside [0, H) x [0, W), as conv2d_at_check ensures). order [M].
+void conv2d_at_point_order(int32_t* order, const int32_t* pixels, int64_t M, int64_t H, int64_t W);
+
 // Plain references: direct loops, double accumulation.
 void conv2d_at_forward_reference(float* y, const float* xa, const float* xb, int64_t ca, const float* w,
                                  const float* b, const int32_t* pixels, int64_t M, const Conv2dShape& s,

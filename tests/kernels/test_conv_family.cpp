@@ -7,8 +7,12 @@
 // cover: Auto's thresholds, the race-free input-gradient bands, and the error messages.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <numeric>
+#include <tuple>
 #include <vector>
 
+#include "kernels/conv2d_at.h"
 #include "kernels/conv2d_im2col.h"
 #include "kernels/conv_common.h"
 #include "kernels/winograd.h"
@@ -175,6 +179,28 @@ TEST(ConvFamily, PixelListEdges) {
 
 // Auto: Winograd4 from 1024 output pixels and 16 channels each way at 3x3 stride 1 pad 1,
 // otherwise (and always with a pixel list) im2col.
+// The pixel-list kernels' point order (two counting sorts) against a comparison sort by
+// (row, column, index): maps taller than wide and wider than tall, many repeated pixels (a
+// resized view's), a single point, none.
+TEST(ConvFamily, PixelListOrderIsRowColumnIndex) {
+  Rng rng(17);
+  for (auto [M, H, W] : {std::tuple<int64_t, int64_t, int64_t>{500, 7, 40}, {500, 40, 7}, {3000, 5, 6}, {1, 1, 1},
+                         {0, 3, 3}}) {
+    std::vector<int32_t> px(static_cast<size_t>(2 * M));
+    for (int64_t m = 0; m < M; ++m) {
+      px[2 * m] = static_cast<int32_t>(rng.below(static_cast<uint64_t>(H)));
+      px[2 * m + 1] = static_cast<int32_t>(rng.below(static_cast<uint64_t>(W)));
+    }
+    std::vector<int32_t> want(static_cast<size_t>(M)), got(static_cast<size_t>(M), -1);
+    std::iota(want.begin(), want.end(), 0);
+    std::sort(want.begin(), want.end(), [&](int32_t a, int32_t b) {
+      return std::tuple(px[2 * a], px[2 * a + 1], a) < std::tuple(px[2 * b], px[2 * b + 1], b);
+    });
+    conv2d_at_point_order(got.data(), px.data(), M, H, W);
+    EXPECT_EQ(got, want) << M << " points on " << H << " x " << W;
+  }
+}
+
 TEST(ConvFamily, AutoTakesWinogradForLargeThreeByThreeConvsOnly) {
   const int32_t px[2] = {0, 0};
   EXPECT_EQ(conv2d_auto_algo(shape3x3(1, 16, 16, 32, 32), {}), ConvAlgo::Winograd4);
