@@ -1,5 +1,7 @@
 #include "sparse_conv/map_cache.h"
 
+#include <utility>
+
 namespace comac::sparse {
 
 void MapCache::reset(const KeyTensor& keys, CoordHashTable* filled) {
@@ -69,6 +71,21 @@ const SubmMap& MapCache::subm(int l) {
 const DownMap& MapCache::down(int l) {
   level(l + 1);  // building level l+1 builds this map
   return levels_data_[l].down;
+}
+
+void MapCache::swap_frame(MapCache& o) noexcept {
+  for (int l = 0; l < kMaxLevels; ++l) {
+    Level &a = levels_data_[l], &b = o.levels_data_[l];
+    std::swap(a.keys, b.keys);
+    a.table.swap(b.table);
+    std::swap(a.table_ok, b.table_ok);
+    std::swap(a.subm_ok, b.subm_ok);
+    std::swap(a.down_ok, b.down_ok);
+    std::swap(a.subm, b.subm);
+    std::swap(a.down, b.down);
+  }
+  std::swap(levels_, o.levels_);
+  std::swap(frame_, o.frame_);
 }
 
 MapCache::Builds MapCache::builds(int l) const {

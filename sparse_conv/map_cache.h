@@ -30,6 +30,10 @@ class MapCache {
   const SubmMap& subm(int level);
   const DownMap& down(int level);
   bool has_frame() const { return levels_ > 0; }
+  // Exchanges the frames (sites, tables, maps) of two caches; each keeps its build counters
+  // and clock. Two networks on the same cloud share one frame's maps this way, and the buffers
+  // handed back are reused by the giver's next frame.
+  void swap_frame(MapCache& o) noexcept;
 
   // How many times each map was built since construction (tests: once per frame and level).
   struct Builds {

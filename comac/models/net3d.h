@@ -26,6 +26,12 @@ class Net3D : public ag::Module {
   // outside the voxel extent are counted (last_out_of_extent()) and get the features of no
   // voxel (zero), by the voxelizer's documented policy; so does a cloud with no point inside.
   NetOutput forward(const Tensor& points, const float* offset = nullptr);
+  // forward(points) on the voxelisation and kernel maps `donor` built in its last forward,
+  // when that forward was of this same tensor (same storage, shape; the caller does not
+  // change it in between) with no offset and the same voxel settings: they are swapped in
+  // (the donor gets this net's old buffers for its next frame) instead of being built again.
+  // A teacher and its student on one frame's cloud build them once. Otherwise: forward(points).
+  NetOutput forward_on_frame_of(Net3D& donor, const Tensor& points);
   const Net3DConfig& config() const { return cfg_; }
   int64_t feature_dim() const { return cfg_.scn.m; }
   int64_t last_out_of_extent() const { return vox_.out_of_extent; }
@@ -44,6 +50,12 @@ class Net3D : public ag::Module {
   sparse::CoordHashTable table_;
   sparse::Voxelization vox_;
   sparse::MapCache maps_;
+  // What the frame above was built from (forward_on_frame_of): the points' storage and shape,
+  // and whether an offset was given; null when there is no frame to share.
+  const float* frame_points_ = nullptr;
+  Shape frame_shape_;
+  bool frame_offset_ = false;
+  NetOutput backbone_and_heads(const Tensor& points);  // on vox_ / maps_ as they are
 };
 
 }  // namespace comac::models

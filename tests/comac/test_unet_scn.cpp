@@ -106,6 +106,49 @@ TEST(UNetSCN, PermutedPointsGivePermutedFeaturesBitForBit) {
         << "point " << i;
 }
 
+// A teacher and its student on one frame's cloud: the student's forward on the voxels and
+// maps the teacher built (forward_on_frame_of) gives, bit for bit, the features and gradients
+// of the same network voxelising and building its maps itself; the student builds none, over
+// two frames (the second on the buffers the two nets traded). A different tensor of the same
+// points, or a donor whose frame was already taken, is an ordinary forward.
+TEST(UNetSCN, StudentOnTheTeachersVoxelsAndMapsMatchesItsOwn) {
+  Rng rt(7), rs(8), rf(8);
+  Net3D teacher(small_config(), rt), student(small_config(), rs), fresh(small_config(), rf);
+  Rng rng(9);
+  Tensor frames[2] = {toy_cloud(rng, 2500), toy_cloud(rng, 2300)}, other = toy_cloud(rng, 2000);
+  auto step = [](Net3D& net, Net3D* donor, const Tensor& pts) {
+    net.zero_grad();
+    Var f = donor ? net.forward_on_frame_of(*donor, pts).features : net.forward(pts).features;
+    Rng r(11);
+    tape().backward(sum(mul(f, Var(test::random_tensor(f.shape(), r)))));
+    std::vector<Tensor> out{f.value().clone()};
+    for (auto& np : net.named_parameters()) out.push_back(np.param->grad().clone());
+    return out;
+  };
+  auto expect_same = [](const std::vector<Tensor>& a, const std::vector<Tensor>& b, const char* what) {
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(test::bitwise_equal(a[i], b[i])) << what << ": tensor " << i;
+  };
+  for (const Tensor& pts : frames) {
+    {
+      NoGradGuard ng;
+      teacher.forward(other);  // a view first, as CoMAC's teacher does, then the raw cloud
+      teacher.forward(pts);
+    }
+    expect_same(step(student, &teacher, pts), step(fresh, nullptr, pts), "shared maps");
+  }
+  for (int l = 0; l < 4; ++l) EXPECT_EQ(student.maps().builds(l).subm, 0) << "level " << l;
+  // The donor's frame went to the student: asking again builds afresh, and so does a copy.
+  expect_same(step(student, &teacher, frames[1]), step(fresh, nullptr, frames[1]), "taken donor");
+  EXPECT_EQ(student.maps().builds(0).subm, 1);
+  {
+    NoGradGuard ng;
+    teacher.forward(frames[0]);
+  }
+  expect_same(step(student, &teacher, frames[0].clone()), step(fresh, nullptr, frames[0]), "another tensor");
+  EXPECT_EQ(student.maps().builds(0).subm, 2);
+}
+
 TEST(UNetSCN, WarmFrameLoopAllocatesNothing) {
   Rng rng(4);
   Net3D net(small_config(), rng);

@@ -109,13 +109,13 @@ void ComacMethod::impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_au
 }
 
 void ComacMethod::teacher_job(int j, const data::Frame& f, StageTimer& timer) {
-  if (j == 0) {
+  if (j == 0) {  // the raw cloud last: the student's forward takes over its voxels and maps
     {
-      StageTimer::Scope sc(timer, "teacher 3D raw");
-      fw_[k3D].raw = view_forward(ts_.teacher, k3D, -1, f, views_);
+      StageTimer::Scope sc(timer, "teacher 3D views");
+      for (int v = 0; v < views_.count(k3D); ++v) fw_[k3D].views[v] = view_forward(ts_.teacher, k3D, v, f, views_);
     }
-    StageTimer::Scope sc(timer, "teacher 3D views");
-    for (int v = 0; v < views_.count(k3D); ++v) fw_[k3D].views[v] = view_forward(ts_.teacher, k3D, v, f, views_);
+    StageTimer::Scope sc(timer, "teacher 3D raw");
+    fw_[k3D].raw = view_forward(ts_.teacher, k3D, -1, f, views_);
     return;
   }
   const int v = order2d_[j - 1];
@@ -233,7 +233,7 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   }
 
   // Step 5: student on the raw input; CMQ update; losses.
-  const ModalOutputs so = forward_modalities(ts_.student.model, f, timer_, "student forward");
+  const ModalOutputs so = forward_modalities(ts_.student.model, f, timer_, "student forward", ts_.teacher.net3d.get());
   if (s_.predict == ComacPredict::Student) set_probabilities(r, so);
   // One restoring flag gamma_t per step (1.11.8); per class is an option (then drawn below).
   const bool restore_step = !s_.no_restore && rng_.uniform() <= s_.p_rs;

@@ -62,7 +62,8 @@ class ComacMethod : public Method {
     std::vector<models::NetOutput> views;
   };
   // Job j of a frame's teacher forwards into fw_: 0 the whole 3D side (a Net3D call keeps
-  // per-call state, its kernel-map cache), then the 2D raw input and views, longest first.
+  // per-call state, its kernel-map cache; the views, then the raw cloud, whose voxels and maps
+  // the student's forward takes over), then the 2D raw input and views, longest first.
   void teacher_job(int j, const data::Frame& f, StageTimer& timer);
   // eq. 3-7 for modality m from fw_ (then released).
   TeacherOut teacher_out(int m, const data::Frame& f);
