@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "autograd/ops/basic.h"
 #include "autograd/ops/comac_ops.h"
@@ -53,8 +54,10 @@ ComacMethod::ComacMethod(const models::SourceModel& source, const ComacSettings&
   if (s_.bn_student == BnStats::Mix)
     set_norm_mode(ts_.student.model, ag::NormMode::Mix, static_cast<float>(s_.bn_momentum));
   ts_.student.opt.set_clip_grad_norm(s_.clip_grad_norm);
-  fw_[k2D].views.resize(s_.resize.size());
-  fw_[k3D].views.resize(s_.rotate.size());
+  for (int m = 0; m < 2; ++m) {
+    fw_[m].p_views.resize(static_cast<size_t>(views_.count(m)));
+    fw_[m].z_views.resize(static_cast<size_t>(views_.count(m)));
+  }
   order2d_.push_back(-1);  // the 2D jobs: raw, then the views by decreasing size
   for (size_t v = 0; v < s_.resize.size(); ++v) order2d_.push_back(static_cast<int>(v));
   // (std::sort with the index as tie-break, not stable_sort: libstdc++ 12's temporary buffer
@@ -108,45 +111,63 @@ void ComacMethod::impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_au
                      k_aug.data(), n, K_, mode);
 }
 
-void ComacMethod::teacher_job(int j, const data::Frame& f, StageTimer& timer) {
+void ComacMethod::teacher_job(int j, const data::Frame& f, StageTimer& timer, TeacherOut* t) {
   if (j == 0) {  // the raw cloud last: the student's forward takes over its voxels and maps
     {
       StageTimer::Scope sc(timer, "teacher 3D views");
-      for (int v = 0; v < views_.count(k3D); ++v) fw_[k3D].views[v] = view_forward(ts_.teacher, k3D, v, f, views_);
+      for (int v = 0; v < views_.count(k3D); ++v) keep_output(k3D, v, view_forward(ts_.teacher, k3D, v, f, views_));
     }
-    StageTimer::Scope sc(timer, "teacher 3D raw");
-    fw_[k3D].raw = view_forward(ts_.teacher, k3D, -1, f, views_);
+    {
+      StageTimer::Scope sc(timer, "teacher 3D raw");
+      keep_output(k3D, -1, view_forward(ts_.teacher, k3D, -1, f, views_));
+    }
+    StageTimer::Scope sc(timer, "iMPA + xMPF");
+    t[k3D] = teacher_out(k3D, f);
     return;
   }
   const int v = order2d_[j - 1];
   StageTimer::Scope sc(timer, v < 0 ? "teacher 2D raw" : "teacher 2D views");
-  (v < 0 ? fw_[k2D].raw : fw_[k2D].views[v]) = view_forward(ts_.teacher, k2D, v, f, views_);
+  keep_output(k2D, v, view_forward(ts_.teacher, k2D, v, f, views_));
+}
+
+// A view's share of eq. 3-4, in its job: its prediction and normalised features (summed in
+// view order by teacher_out); the raw input's output is kept whole, with its softmax.
+void ComacMethod::keep_output(int m, int v, const models::NetOutput& o) {
+  Forwards& fw = fw_[m];
+  if (v < 0) {
+    fw.raw = o;
+    fw.prob = ag::softmax_probabilities(o.logits.value());
+    return;
+  }
+  fw.p_views[v] = prediction(o.logits.value(), s_.use_logits);
+  fw.z_views[v] = normalized(o.features.value());
 }
 
 ComacMethod::TeacherOut ComacMethod::teacher_out(int m, const data::Frame& f) {
   TeacherOut t;
   if (m == k2D && !f.image.defined()) return t;  // no camera: the 2D modality is absent
-  const Forwards& fw = fw_[m];
+  Forwards& fw = fw_[m];
   t.present = true;
-  t.prob = ag::softmax_probabilities(fw.raw.logits.value());
+  t.prob = fw.prob;
   t.p = s_.use_logits ? fw.raw.logits.value().clone() : t.prob;
   // eq. 4 and the mean of the views' normalised features, summed in view order.
   Tensor z_aug;
-  if (fw.views.empty()) {  // no views configured: the raw prediction stands in for the average
+  if (fw.p_views.empty()) {  // no views configured: the raw prediction stands in for the average
     t.p_aug = t.p;
     z_aug = normalized(fw.raw.features.value());
   } else {
     ViewMean p_mean, z_mean;
-    for (const models::NetOutput& o : fw.views) {
-      p_mean.add(prediction(o.logits.value(), s_.use_logits));
-      z_mean.add(normalized(o.features.value()));
+    for (size_t v = 0; v < fw.p_views.size(); ++v) {
+      p_mean.add(fw.p_views[v]);
+      z_mean.add(fw.z_views[v]);
     }
     t.p_aug = p_mean.mean();
     z_aug = z_mean.mean();
   }
   impa(m, t, fw.raw.features.value(), z_aug);
-  fw_[m].raw = models::NetOutput();  // released before the student's step
-  for (models::NetOutput& o : fw_[m].views) o = models::NetOutput();
+  fw.raw = models::NetOutput();  // released before the student's step
+  fw.prob = Tensor();
+  for (size_t v = 0; v < fw.p_views.size(); ++v) fw.p_views[v] = fw.z_views[v] = Tensor();
   return t;
 }
 
@@ -184,13 +205,17 @@ FrameResult ComacMethod::predict(const data::Frame& f) { return predict_frame(ts
 // 112.7 ms per frame in turn, 99.5 as jobs; paper preset 2646 vs 2588 ms, little there: two big
 // 2D forwards side by side contend for the shared caches and memory. Job 0 is the whole 3D
 // side, started first as the longest chain; then the 2D raw forward and the views by
-// decreasing size. The views are summed in their order afterwards: the same bits either way.
+// decreasing size. Each job also makes its views' predictions and normalised features, and
+// job 0 ends with the 3D half of iMPA, so only the 2D half is left after the jobs. The views
+// are summed in their order afterwards: the same bits either way.
 void ComacMethod::teachers(const data::Frame& f, TeacherOut* t) {
   if (s_.bn_teacher == BnStats::Student) copy_buffers(ts_.student.model, ts_.teacher);
   const int jobs = 1 + (f.image.defined() ? 1 + views_.count(k2D) : 0);
-  jobs_.run(jobs, [&](int j, StageTimer& timer) { teacher_job(j, f, timer); }, timer_);
+  // Two pointers captured, within std::function's inline buffer: no allocation per frame.
+  const std::pair<const data::Frame*, TeacherOut*> a{&f, t};
+  jobs_.run(jobs, [this, &a](int j, StageTimer& timer) { teacher_job(j, *a.first, timer, a.second); }, timer_);
   StageTimer::Scope sc(timer_, "iMPA + xMPF");
-  for (int m = 0; m < 2; ++m) t[m] = teacher_out(m, f);
+  t[k2D] = teacher_out(k2D, f);
 }
 
 FrameResult ComacMethod::step(const data::Frame& f) {

@@ -56,15 +56,19 @@ class ComacMethod : public Method {
     Tensor w_hat;           // [N] xMPF's modality weight (eq. 8)
     bool present = false;
   };
-  // The networks' outputs a frame's teacher needs, per modality: raw input and each view.
+  // What a frame's teacher keeps of its forwards, per modality: the raw input's output and
+  // softmax, each view's prediction p~ and normalised features (made in the view's own job).
   struct Forwards {
     models::NetOutput raw;
-    std::vector<models::NetOutput> views;
+    Tensor prob;
+    std::vector<Tensor> p_views, z_views;
   };
   // Job j of a frame's teacher forwards into fw_: 0 the whole 3D side (a Net3D call keeps
   // per-call state, its kernel-map cache; the views, then the raw cloud, whose voxels and maps
-  // the student's forward takes over), then the 2D raw input and views, longest first.
-  void teacher_job(int j, const data::Frame& f, StageTimer& timer);
+  // the student's forward takes over), ending with the 3D half of iMPA into t[k3D]; then the
+  // 2D raw input and views, longest first.
+  void teacher_job(int j, const data::Frame& f, StageTimer& timer, TeacherOut* t);
+  void keep_output(int m, int v, const models::NetOutput& o);  // into fw_[m] (v = -1: raw)
   // eq. 3-7 for modality m from fw_ (then released).
   TeacherOut teacher_out(int m, const data::Frame& f);
   void teachers(const data::Frame& f, TeacherOut* t);  // both modalities
