@@ -208,12 +208,29 @@ FrameResult ComacMethod::predict(const data::Frame& f) { return predict_frame(ts
 // decreasing size. Each job also makes its views' predictions and normalised features, and
 // job 0 ends with the 3D half of iMPA, so only the 2D half is left after the jobs. The views
 // are summed in their order afterwards: the same bits either way.
-void ComacMethod::teachers(const data::Frame& f, TeacherOut* t) {
+// The student's 2D forward needs nothing of the teacher, so it runs among them too, pinned to
+// the calling thread (its tape is that thread's), before that thread joins the teacher jobs;
+// its 3D forward waits for the teacher's raw cloud (it takes over its voxels and maps).
+void ComacMethod::teachers(const data::Frame& f, TeacherOut* t, ModalOutputs& so) {
   if (s_.bn_teacher == BnStats::Student) copy_buffers(ts_.student.model, ts_.teacher);
-  const int jobs = 1 + (f.image.defined() ? 1 + views_.count(k2D) : 0);
+  const int pinned = f.image.defined() ? 1 : 0;
+  const int jobs = pinned + 1 + (f.image.defined() ? 1 + views_.count(k2D) : 0);
+  struct Args {
+    const data::Frame* f;
+    TeacherOut* t;
+    ModalOutputs* so;
+    int pinned;
+  } a{&f, t, &so, pinned};
   // Two pointers captured, within std::function's inline buffer: no allocation per frame.
-  const std::pair<const data::Frame*, TeacherOut*> a{&f, t};
-  jobs_.run(jobs, [this, &a](int j, StageTimer& timer) { teacher_job(j, *a.first, timer, a.second); }, timer_);
+  jobs_.run(
+      jobs,
+      [this, &a](int j, StageTimer& timer) {
+        if (j >= a.pinned) return teacher_job(j - a.pinned, *a.f, timer, a.t);
+        StageTimer::Scope sc(timer, "student forward");
+        a.so->out[k2D] = ts_.student.model.net2d->forward(a.f->image, a.f->pixels);
+        a.so->present[k2D] = true;
+      },
+      timer_, pinned);
   StageTimer::Scope sc(timer_, "iMPA + xMPF");
   t[k2D] = teacher_out(k2D, f);
 }
@@ -226,7 +243,8 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   FrameResult r;
   // Steps 1-3: teacher raw + views, iMPA, per modality.
   TeacherOut t[2];
-  teachers(f, t);
+  ModalOutputs so;  // the student's forward: 2D among the teacher jobs, 3D below
+  teachers(f, t, so);
   // Step 4: xMPF (eq. 8-10). A missing modality has weight zero.
   Tensor pxm = Tensor::empty({n, K_});
   {
@@ -258,7 +276,11 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   }
 
   // Step 5: student on the raw input; CMQ update; losses.
-  const ModalOutputs so = forward_modalities(ts_.student.model, f, timer_, "student forward", ts_.teacher.net3d.get());
+  {
+    StageTimer::Scope sc(timer_, "student forward");
+    so.out[k3D] = ts_.student.model.net3d->forward_on_frame_of(*ts_.teacher.net3d, f.points);
+    so.present[k3D] = true;
+  }
   if (s_.predict == ComacPredict::Student) set_probabilities(r, so);
   // One restoring flag gamma_t per step (1.11.8); per class is an option (then drawn below).
   const bool restore_step = !s_.no_restore && rng_.uniform() <= s_.p_rs;

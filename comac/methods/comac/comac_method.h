@@ -71,7 +71,8 @@ class ComacMethod : public Method {
   void keep_output(int m, int v, const models::NetOutput& o);  // into fw_[m] (v = -1: raw)
   // eq. 3-7 for modality m from fw_ (then released).
   TeacherOut teacher_out(int m, const data::Frame& f);
-  void teachers(const data::Frame& f, TeacherOut* t);  // both modalities
+  // Both modalities' teachers, and the student's 2D forward into so among their jobs.
+  void teachers(const data::Frame& f, TeacherOut* t, ModalOutputs& so);
   void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
   void update_queues(int m, const Tensor& anchors, const IntTensor& counts, bool restore);
   void add_diagnostics(const TeacherOut* t, const IntTensor& y, FrameResult& r) const;

@@ -19,7 +19,8 @@ JobMode parse_job_mode(const std::string& s, const std::string& where) {
 
 const char* job_mode_name(JobMode m) { return m == JobMode::Off ? "off" : m == JobMode::On ? "on" : "auto"; }
 
-void JobScheduler::run(int jobs, const Job& job, StageTimer& timer) {
+void JobScheduler::run(int jobs, const Job& job, StageTimer& timer, int pinned) {
+  COMAC_CHECK(pinned >= 0 && pinned <= jobs, "JobScheduler::run: ", pinned, " pinned jobs of ", jobs);
   const int threads = std::min({num_threads(), jobs, kMaxThreads});
   bool pooled = threads >= 2 && mode_ == JobMode::On;
   const bool trial = threads >= 2 && mode_ == JobMode::Auto && trial_frames_ < 4;
@@ -29,17 +30,20 @@ void JobScheduler::run(int jobs, const Job& job, StageTimer& timer) {
     for (int j = 0; j < jobs; ++j) job(j, timer);
   } else {
     errors_.assign(static_cast<size_t>(jobs), nullptr);
+    auto guarded = [&](int j, StageTimer& t) {
+      try {
+        job(j, t);
+      } catch (...) {
+        errors_[j] = std::current_exception();  // an exception must not leave the parallel region
+      }
+    };
 #pragma omp parallel num_threads(threads)
     {
       StageTimer& t = side_timer_[omp_get_thread_num()];
+      if (omp_get_thread_num() == 0)
+        for (int j = 0; j < pinned; ++j) guarded(j, t);
 #pragma omp for schedule(dynamic, 1)
-      for (int j = 0; j < jobs; ++j) {
-        try {
-          job(j, t);
-        } catch (...) {
-          errors_[j] = std::current_exception();  // an exception must not leave the parallel region
-        }
-      }
+      for (int j = pinned; j < jobs; ++j) guarded(j, t);
     }
     for (int i = 0; i < threads; ++i) {
       timer.merge(side_timer_[i]);

@@ -26,10 +26,12 @@ class JobScheduler {
 
   // Runs job(j, timer) for every j in [0, jobs), in increasing j when in turn, dynamically
   // over min(threads, jobs, kMaxThreads) threads when side by side (list the longest first).
+  // Jobs [0, pinned) run first and in order on the calling thread (one that records on the
+  // caller's tape, which is thread-local), which then joins the others on the rest.
   // Each job's stages go to `timer` (side by side: merged after, as they overlap in wall-clock
   // time). An exception in a job is rethrown here after all jobs ended.
   using Job = std::function<void(int j, StageTimer& timer)>;
-  void run(int jobs, const Job& job, StageTimer& timer);
+  void run(int jobs, const Job& job, StageTimer& timer, int pinned = 0);
 
   bool side_by_side() const { return pooled_; }  // what auto settled on (after its trial)
 

@@ -7,21 +7,21 @@
 
 namespace comac::methods {
 
-ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f, models::Net3D* donor3d) {
+ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f) {
   ModalOutputs o;
   if (f.image.defined()) {
     o.out[k2D] = model.net2d->forward(f.image, f.pixels);
     o.present[k2D] = true;
   }
-  o.out[k3D] = donor3d ? model.net3d->forward_on_frame_of(*donor3d, f.points) : model.net3d->forward(f.points);
+  o.out[k3D] = model.net3d->forward(f.points);
   o.present[k3D] = true;
   return o;
 }
 
 ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f, StageTimer& timer,
-                                const char* stage, models::Net3D* donor3d) {
+                                const char* stage) {
   StageTimer::Scope sc(timer, stage);
-  return forward_modalities(model, f, donor3d);
+  return forward_modalities(model, f);
 }
 
 void set_probabilities(FrameResult& r, const ModalOutputs& o) {

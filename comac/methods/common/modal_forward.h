@@ -14,12 +14,10 @@ struct ModalOutputs {
 };
 
 // With gradients where the parameters take them (the caller sets NoGradGuard for inference).
-// donor3d: a 3D network whose last forward was of f.points; its voxelisation and kernel maps
-// are taken over instead of built again (Net3D::forward_on_frame_of).
-ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f, models::Net3D* donor3d = nullptr);
+ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f);
 // The same, its wall-clock time added to `timer` as `stage`.
 ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f, StageTimer& timer,
-                                const char* stage, models::Net3D* donor3d = nullptr);
+                                const char* stage);
 // Softmax of each present modality's logits into r.prob2d / r.prob3d.
 void set_probabilities(FrameResult& r, const ModalOutputs& o);
 // A model's prediction of a frame with no adaptation (no gradients recorded); empty frames

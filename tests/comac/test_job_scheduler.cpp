@@ -1,0 +1,68 @@
+// The frame's job scheduler (comac/methods/common/job_scheduler.h): every job runs once in
+// every mode; pinned jobs run first, in order, on the calling thread (where the caller's
+// thread-local tape is) when side by side; an exception in a job comes out of run().
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "comac/methods/common/job_scheduler.h"
+#include "tensor/error.h"
+#include "tensor/threads.h"
+
+using namespace comac;
+using namespace comac::methods;
+
+TEST(JobScheduler, PinnedJobsRunFirstInOrderOnTheCallingThread) {
+  set_num_threads(2);
+  for (JobMode mode : {JobMode::Off, JobMode::On}) {
+    JobScheduler s(mode);
+    StageTimer timer;
+    const std::thread::id caller = std::this_thread::get_id();
+    std::vector<std::thread::id> where(6);
+    std::vector<int> pinned_order;
+    std::atomic<int> runs{0}, others_before_pinned_done{0};
+    std::atomic<bool> pinned_done{false};
+    s.run(
+        6,
+        [&](int j, StageTimer&) {
+          where[j] = std::this_thread::get_id();
+          runs++;
+          if (j < 2) {
+            pinned_order.push_back(j);  // only the calling thread writes it
+            if (j == 1) pinned_done = true;
+          } else if (mode == JobMode::Off && !pinned_done) {
+            others_before_pinned_done++;
+          }
+        },
+        timer, 2);
+    EXPECT_EQ(runs.load(), 6) << job_mode_name(mode);
+    EXPECT_EQ(pinned_order, (std::vector<int>{0, 1})) << job_mode_name(mode);
+    EXPECT_EQ(where[0], caller) << job_mode_name(mode);
+    EXPECT_EQ(where[1], caller) << job_mode_name(mode);
+    EXPECT_EQ(others_before_pinned_done.load(), 0) << "in turn runs in index order";
+  }
+}
+
+TEST(JobScheduler, AnExceptionInAJobComesOutAfterTheOthersRan) {
+  set_num_threads(2);
+  for (int pinned : {0, 1}) {
+    JobScheduler s(JobMode::On);
+    StageTimer timer;
+    std::atomic<int> runs{0};
+    EXPECT_THROW(s.run(
+                     4,
+                     [&](int j, StageTimer&) {
+                       runs++;
+                       if (j == 0) throw std::runtime_error("job 0");
+                     },
+                     timer, pinned),
+                 std::runtime_error);
+    EXPECT_EQ(runs.load(), 4);
+  }
+  JobScheduler s(JobMode::On);
+  StageTimer timer;
+  EXPECT_THROW(s.run(2, [](int, StageTimer&) {}, timer, 3), Error);  // more pinned than jobs
+}
