@@ -103,6 +103,12 @@ void scatter(float* dxa, float* dxb, const float* cols, int64_t ld, const int32_
     for (int64_t c = c0; c < c1; ++c, src += g.KK) {
       float* dx = c < g.ca ? (dxa ? dxa + c * s.H * s.W : nullptr) : (dxb ? dxb + (c - g.ca) * s.H * s.W : nullptr);
       if (!dx) continue;
+      if (inside && s.Kh == 3 && s.Kw == 3) {  // the common case, its loops unrolled (same order)
+        float* d = dx + r * s.W + q;
+        for (int64_t ky = 0; ky < 3; ++ky)
+          for (int64_t kx = 0; kx < 3; ++kx) d[ky * s.W + kx] += src[ky * 3 + kx];
+        continue;
+      }
       for (int64_t ky = 0; ky < s.Kh; ++ky) {
         const int64_t y = r + ky;
         if (!inside && (y < 0 || y >= s.H)) continue;
