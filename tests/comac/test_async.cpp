@@ -314,8 +314,12 @@ TEST(AsyncRun, AnErrorOnTheAdaptingThreadEndsTheRunWithIt) {
   FailingMethod m;
   RunOptions opt;
   opt.async = true;
-  opt.realtime_hz = 1000;
+  opt.realtime_hz = 10;
   opt.make_copy = [] { return std::make_unique<FailingMethod>(); };
+  // Following a schedule (steps on frames 0, 1, 2): the second step is certain to run.
+  opt.use_schedule = true;
+  opt.schedule.step_frames = {0, 1, 2};
+  opt.schedule.weights = {0, 0, 0, 0, 0, 0};
   data::Stream stream = test::tiny_stream(6);
   EXPECT_NE(test::error_text([&] { run_method(m, stream, opt); }).find("the second step fails"), std::string::npos);
 }
