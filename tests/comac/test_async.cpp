@@ -338,5 +338,6 @@ TEST(AsyncRun, OptionsItCannotHonourAreErrors) {
   opt.state_dir.clear();
   opt.use_schedule = true;
   opt.schedule.weights = {0};  // the stream has 2 frames
-  EXPECT_NE(test::error_text([&] { run_method(m, stream, opt); }).find("2"), std::string::npos);
+  EXPECT_NE(test::error_text([&] { run_method(m, stream, opt); }).find("weights for 1 frames; the stream has 2"),
+            std::string::npos);
 }

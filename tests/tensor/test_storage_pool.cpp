@@ -5,6 +5,7 @@
 #include <cstring>
 #include <map>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "tensor/storage.h"
@@ -243,6 +244,29 @@ TEST(StoragePool, TrimGivesBackWhollyFreeChunks) {
   EXPECT_EQ(pool.stats().os_allocations, os);
   pool.release(small, cap);
   give_back(pool, kept);
+}
+
+TEST(StoragePool, AStorageGoesBackToThePoolItCameFromWhicheverThreadDropsIt) {
+  // Taken under a ScopedStoragePool (a private pool), dropped after the scope ended and on
+  // another thread: it still returns to the private pool, not to the global one.
+  StoragePool mine;
+  const size_t global_before = StoragePool::global().stats().bytes_in_use;
+  Tensor t;
+  {
+    ScopedStoragePool scope(mine);
+    EXPECT_EQ(&StoragePool::current(), &mine);
+    t = Tensor::empty({4096});
+    std::thread other([] { EXPECT_EQ(&StoragePool::current(), &StoragePool::global()); });  // per thread
+    other.join();
+  }
+  EXPECT_EQ(&StoragePool::current(), &StoragePool::global());
+  const size_t in_mine = mine.stats().bytes_in_use;
+  EXPECT_GE(in_mine, 4096 * sizeof(float));
+  EXPECT_EQ(StoragePool::global().stats().bytes_in_use, global_before);
+  std::thread dropper([t = std::move(t)]() mutable { t = Tensor(); });
+  dropper.join();
+  EXPECT_EQ(mine.stats().bytes_in_use, 0u);
+  EXPECT_EQ(StoragePool::global().stats().bytes_in_use, global_before);
 }
 
 #if defined(__SANITIZE_ADDRESS__)

@@ -42,3 +42,24 @@ TEST(Threads, ThreadsForSkipsTinyWork) {
   set_num_threads(2);
   EXPECT_THROW(set_num_threads(0), Error);
 }
+
+TEST(Threads, AScopedCountIsTheCallingThreadsAlone) {
+  set_num_threads(2);
+  {
+    ScopedThreadCount one(1);
+    EXPECT_EQ(num_threads(), 1);
+    EXPECT_EQ(threads_for(int64_t{1} << 30), 1);
+    int seen = -1;
+    std::thread other([&] { seen = num_threads(); });  // another thread keeps the process count
+    other.join();
+    EXPECT_EQ(seen, 2);
+    {
+      ScopedThreadCount three(3);
+      EXPECT_EQ(num_threads(), 3);
+    }
+    EXPECT_EQ(num_threads(), 1);
+  }
+  EXPECT_EQ(num_threads(), 2);
+  EXPECT_THROW(ScopedThreadCount bad(0), Error);
+}
+

@@ -38,27 +38,34 @@ void set_norm_mode(models::SourceModel& m, ag::NormMode mode, float mix_momentum
   m.net3d->set_norm_mode(mode, mix_momentum);
 }
 
-void copy_buffers(const models::SourceModel& from, models::SourceModel& to) {
+namespace {
+// Copies one value list of every network of `from` into the same network of `to` (2D, 3D),
+// allocating nothing; `list` picks the list (buffers or parameters), `what` names it.
+template <class List, class Copy>
+void copy_lists(const models::SourceModel& from, models::SourceModel& to, List list, Copy copy, const char* what) {
   const ag::Module* src[2] = {from.net2d.get(), from.net3d.get()};
   const ag::Module* dst[2] = {to.net2d.get(), to.net3d.get()};
   for (int n = 0; n < 2; ++n) {
-    const auto& a = src[n]->buffer_list();
-    const auto& b = dst[n]->buffer_list();
-    COMAC_CHECK(a.size() == b.size(), "copy_buffers: ", a.size(), " buffers into ", b.size());
-    for (size_t i = 0; i < a.size(); ++i) b[i]->copy_from(*a[i]);
+    const auto& a = list(*src[n]);
+    const auto& b = list(*dst[n]);
+    COMAC_CHECK(a.size() == b.size(), what, ": ", a.size(), " into ", b.size());
+    for (size_t i = 0; i < a.size(); ++i) copy(*b[i], *a[i]);
   }
+}
+}  // namespace
+
+void copy_buffers(const models::SourceModel& from, models::SourceModel& to) {
+  copy_lists(
+      from, to, [](const ag::Module& m) -> const auto& { return m.buffer_list(); },
+      [](Tensor& dst, const Tensor& src) { dst.copy_from(src); }, "copy_buffers: buffers");
 }
 
 void copy_weights_and_buffers(const models::SourceModel& from, models::SourceModel& to) {
   copy_buffers(from, to);
-  const ag::Module* src[2] = {from.net2d.get(), from.net3d.get()};
-  const ag::Module* dst[2] = {to.net2d.get(), to.net3d.get()};
-  for (int n = 0; n < 2; ++n) {
-    const auto& a = src[n]->parameter_list();
-    const auto& b = dst[n]->parameter_list();
-    COMAC_CHECK(a.size() == b.size(), "copy_weights_and_buffers: ", a.size(), " parameters into ", b.size());
-    for (size_t i = 0; i < a.size(); ++i) b[i]->value().copy_from(a[i]->value());
-  }
+  copy_lists(
+      from, to, [](const ag::Module& m) -> const auto& { return m.parameter_list(); },
+      [](ag::Parameter& dst, const ag::Parameter& src) { dst.value().copy_from(src.value()); },
+      "copy_weights_and_buffers: parameters");
 }
 
 EmaPairs::EmaPairs(const models::SourceModel& teacher, const models::SourceModel& student) {

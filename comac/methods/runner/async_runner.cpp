@@ -17,7 +17,6 @@ using Clock = std::chrono::steady_clock;
 
 RunResult run_async(Method& adapter, data::Stream& stream, const RunOptions& opt) {
   COMAC_CHECK(opt.realtime_hz > 0, "asynchronous run: needs the sensor rate (--realtime HZ)");
-  COMAC_CHECK(static_cast<bool>(opt.make_copy), "asynchronous run: no way to build the predicting copies");
   COMAC_CHECK(opt.state_dir.empty() && !opt.rebuild && !opt.e_test && !opt.diagnostics,
               "asynchronous run: a resumable state, the collapse guard, E-Test and diagnostics are not supported "
               "with --async (the other thread's work is not in them)");
