@@ -32,7 +32,7 @@ data::Stream target_stream(const models::Preset& p, const std::string& bench, bo
                            uint64_t stream_seed) {
   COMAC_CHECK(bench == "s2s" || bench == "s2w", "--bench '", bench, "': adaptation runs on s2s or s2w");
   COMAC_CHECK(bench == p.classes, "--bench ", bench, " needs a source model trained for its classes; this one was "
-              "trained for ", p.classes, " (comac pretrain --set classes=", bench, ")");
+              "trained for ", p.classes, " (comac pretrain --classes ", bench, ")");
   data::StreamOptions o;
   o.reverse = reverse;
   o.width = p.target_width;

@@ -15,11 +15,16 @@ int cmd_pretrain(int argc, char** argv) {
   Args args("pretrain", "pre-train the 2D and 3D source models on the simulated source domain (sim-kitti)");
   args.option("preset", "embedded", "preset: embedded, paper or a .json file")
       .option("out", "", "output folder (default: runs/<preset>)")
+      .option("classes", "", "class set of the source models, s2s or s2w (default: the preset's); another than the "
+              "preset's names the models <preset>-<classes>, as comac table does")
       .option("iterations", "0", "override the preset's iteration count (0: the preset's)")
       .threads()
       .flag("no-resume", "start over even if an interrupted run's state is in the output folder");
   if (!args.parse(argc, argv)) return 0;
   models::Preset preset = models::load_preset(args.get("preset"));
+  if (!args.get("classes").empty()) preset = models::preset_for_classes(preset, args.get("classes"));
+  // The checkpoint's preset records what it was trained with.
+  if (args.get_int("iterations") > 0) preset.pretrain.iterations = args.get_int("iterations");
   const std::string out = args.get("out").empty() ? default_run_folder(preset.name) : args.get("out");
   std::printf("comac pretrain: preset %s, %d threads, build %s, output %s\n", preset.name.c_str(), num_threads(),
               build_arch(), out.c_str());
@@ -27,8 +32,7 @@ int cmd_pretrain(int argc, char** argv) {
   train::PretrainOptions opt;
   opt.out_dir = out;
   opt.resume = !args.flag_set("no-resume");
-  opt.iterations = args.get_int("iterations");
-  Progress bar("pretrain", opt.iterations > 0 ? opt.iterations : preset.pretrain.iterations);
+  Progress bar("pretrain", preset.pretrain.iterations);
   opt.progress = [&](const train::PretrainProgress& p) {
     char s[160];
     std::snprintf(s, sizeof s, "loss 2D %.3f 3D %.3f  lr %.0e  %s/it%s", p.loss2d, p.loss3d, p.lr,

@@ -113,11 +113,7 @@ int cmd_table(int argc, char** argv) {
   req.benches = split_list(args.get("bench"));
   req.methods = args.get("methods") == "all" ? methods::method_names() : split_list(args.get("methods"));
   for (const std::string& b : req.benches) {
-    models::Preset p = base;
-    if (b != p.classes) {
-      p.classes = b;
-      p.name += "-" + b;
-    }
+    const models::Preset p = models::preset_for_classes(base, b);
     std::string path = args.get("ckpt-" + b);
     if (path.empty()) path = default_source_checkpoint(p.name);
     if (!fs::exists(path)) {

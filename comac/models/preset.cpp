@@ -34,15 +34,18 @@ const char* kPaper = R"({
 // must take <= 100 ms. So: the source camera at half KITTI size (620 x 188) with xMUDA's crop
 // at half scale (240 x 151); targets at 240 x 151; a narrow ResNet-18-like 2D net (one block
 // per stage, widths 16..128: ~1.2 GFLOP per forward); a UNetSCN with m = 8 and 5 levels on
-// 10 cm voxels (scale 10: a fourth of the 5 cm voxels); 2,400 iterations of batch 2. CoMAC at
-// this size: the queues scaled with the points per frame (about 5k in view, a fourth of the
-// paper's 20k: N_q 1024, N_enq 50) and fewer views than the paper's 4 x 5 (2 resizes, 3
-// rotations; its Table 2 finds the 3D views matter most), so that a frame fits in 100 ms.
-// The streams are short (20 frames a sequence, 240 in s2s, against the paper's thousands), so
-// the teacher's EMA is faster (lambda_s 0.99: a time constant of 100 frames instead of 1,000)
-// and the learning rate higher (1e-3 instead of 1.25e-5: `comac sweep` over 1e-4..3e-3 found it
-// best on s2s; the scores move by less than one point across that range). Every baseline's
-// learning rate is the better of 1e-4 and 1e-3 in the same sweep on s2s, as the paper tuned all.
+// 10 cm voxels (scale 10: a fourth of the 5 cm voxels). 4,800 iterations of batch 2: the
+// pre-training budget curve (results/embedded/pretrain-budget) has no knee up to there and
+// 4,800 is what fits the 10 minutes; wider nets do not fit the frame. CoMAC at this size: the
+// queues scaled with the points per frame (about 5k in view, a fourth of the paper's 20k:
+// N_q 1024, N_enq 50) and fewer views than the paper's 4 x 5 (2 resizes, 3 rotations; its
+// Table 2 finds the 3D views matter most), so that a frame fits in 100 ms.
+// Adaptation settings: CoMAC's are the best reading measured on the long protocol (100 frames
+// a sequence, s2s and s2w; README "Long streams"): the paper's rates (lr 1.25e-5, lambda_s
+// 0.999), BN on the source's running statistics in teacher and student, temperature 0.1 in
+// eq. 5-6. The embedded preset's earlier lr 1e-3 / lambda_s 0.99, chosen on 20-frame
+// sequences, drifts on longer streams. Each baseline's learning rate is its best in the same
+// sweeps (TENT 1e-5 on the long protocol; the others' 20-frame choice held there).
 // A run's task: 2 threads, 1 GB (the 10,000-frame soak peaks at 333 MB resident).
 const char* kEmbedded = R"({
   "name": "embedded",
@@ -52,15 +55,16 @@ const char* kEmbedded = R"({
   "target_frames_per_sequence": 20,
   "net2d": {"widths": [16, 32, 64, 128], "blocks": [1, 1, 1, 1], "dropout": 0.4, "dual_head": false},
   "net3d": {"m": 8, "levels": 5, "reps": 1, "scale": 10, "full_scale": 4096, "dual_head": false},
-  "pretrain": {"iterations": 2400, "batch": 2, "lr": 0.001, "decay_at": [0.8, 0.9],
+  "pretrain": {"iterations": 4800, "batch": 2, "lr": 0.001, "decay_at": [0.8, 0.9],
                "source_frames_per_sequence": 16, "val_frames_per_sequence": 8,
                "crop": [240, 151], "hflip": 0.5, "color_jitter": 0.4,
                "rotation_noise": 0.1, "flip_y": 0.5, "rotate_z": true, "translate": true,
                "checkpoint_every": 400, "seed": 1},
   "task": {"threads": 2, "memory_mb": 1024},
   "adapt": {"comac": {"n_q": 1024, "n_enq": 50, "resize": [0.5, 0.75], "rotate": [90, 180, 270],
-                      "lr": 1e-3, "lambda_s": 0.99},
-            "tent": {"lr": 1e-4}, "pslabel": {"lr": 1e-3}, "xmuda_pl": {"lr": 1e-3}, "mmtta": {"lr": 1e-3},
+                      "lr": 1.25e-5, "lambda_s": 0.999, "bn_teacher": "source", "bn_student": "source",
+                      "impa_temperature": 0.1},
+            "tent": {"lr": 1e-5}, "pslabel": {"lr": 1e-3}, "xmuda_pl": {"lr": 1e-3}, "mmtta": {"lr": 1e-3},
             "mmtta_rs": {"lr": 1e-3}, "cotta": {"lr": 1e-4}, "eata": {"lr": 1e-3}, "eta": {"lr": 1e-3}}
 })";
 
@@ -87,6 +91,15 @@ void collect_differences(const json::Value& a, const json::Value& b, const std::
 }  // namespace
 
 std::vector<std::string> builtin_preset_names() { return {"embedded", "paper"}; }
+
+Preset preset_for_classes(Preset p, const std::string& classes) {
+  COMAC_CHECK(classes == "s2s" || classes == "s2w", "preset '", p.name, "': class set '", classes,
+              "', expected s2s or s2w");
+  if (classes == p.classes) return p;
+  p.classes = classes;
+  p.name += "-" + classes;
+  return p;
+}
 
 Preset parse_preset(const json::Value& doc, const std::string& origin) {
   Preset defaults;

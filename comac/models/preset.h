@@ -56,6 +56,10 @@ Preset load_preset(const std::string& name_or_path);
 Preset parse_preset(const json::Value& doc, const std::string& origin);
 json::Value preset_to_json(const Preset& p);  // the full preset, every field written
 std::vector<std::string> builtin_preset_names();
+// The preset for another benchmark's class set (s2s, s2w): the same sizes and recipe, named
+// "<name>-<classes>" when the classes differ from the preset's (each benchmark its own source
+// model; comac table and comac pretrain --classes). Throws comac::Error for an unknown set.
+Preset preset_for_classes(Preset p, const std::string& classes);
 // The keys whose values differ between two presets' JSON (dotted paths), for a checkpoint
 // loaded with another preset than the one it was trained with.
 std::vector<std::string> preset_differences(const json::Value& a, const json::Value& b);

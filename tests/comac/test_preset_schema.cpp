@@ -127,3 +127,17 @@ TEST(PresetSchema, HelpListsEveryNestedKeyWithThePresetsValue) {
     }
   }
 }
+
+TEST(PresetSchema, AnotherClassSetNamesThePresetAfterIt) {
+  const models::Preset e = models::load_preset("embedded");
+  const models::Preset w = models::preset_for_classes(e, "s2w");
+  EXPECT_EQ(w.name, "embedded-s2w");
+  EXPECT_EQ(w.classes, "s2w");
+  EXPECT_EQ(w.net2d.unet.widths, e.net2d.unet.widths);
+  EXPECT_EQ(w.pretrain.iterations, e.pretrain.iterations);
+  // Its own class set leaves the preset as it is.
+  EXPECT_EQ(models::preset_for_classes(e, "s2s").name, "embedded");
+  const std::string err = test::error_text([&] { models::preset_for_classes(e, "kitti"); });
+  EXPECT_NE(err.find("class set 'kitti'"), std::string::npos) << err;
+  EXPECT_NE(err.find("preset 'embedded'"), std::string::npos) << err;
+}
