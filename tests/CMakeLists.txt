@@ -68,6 +68,11 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
                                       ${CMAKE_CURRENT_SOURCE_DIR}/reliability)
   set_tests_properties(ThreadControl PROPERTIES LABELS reliability TIMEOUT 600)
 endif()
+if(COMAC_TEST_SCOPE STREQUAL "all")
+  add_test(NAME PretrainClasses COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability/pretrain_classes.sh
+                                        $<TARGET_FILE:comac_cli> ${CMAKE_CURRENT_SOURCE_DIR}/reliability)
+  set_tests_properties(PretrainClasses PROPERTIES LABELS reliability TIMEOUT 600)
+endif()
 # comac table through outside engines (GNU parallel, a Slurm array's task bodies) against its
 # own runner, kill and rerun, mixed commits refused; and --seeds against the run files.
 if(COMAC_TEST_SCOPE STREQUAL "all")
