@@ -40,12 +40,15 @@ const char* kPaper = R"({
 // queues scaled with the points per frame (about 5k in view, a fourth of the paper's 20k:
 // N_q 1024, N_enq 50) and fewer views than the paper's 4 x 5 (2 resizes, 3 rotations; its
 // Table 2 finds the 3D views matter most), so that a frame fits in 100 ms.
-// Adaptation settings: CoMAC's are the best reading measured on the long protocol (100 frames
-// a sequence, s2s and s2w; README "Long streams"): the paper's rates (lr 1.25e-5, lambda_s
-// 0.999), BN on the source's running statistics in teacher and student, temperature 0.1 in
-// eq. 5-6. The embedded preset's earlier lr 1e-3 / lambda_s 0.99, chosen on 20-frame
-// sequences, drifts on longer streams. Each baseline's learning rate is its best in the same
-// sweeps (TENT 1e-5 on the long protocol; the others' 20-frame choice held there).
+// Adaptation settings: CoMAC's are the best reading measured at 100 frames a sequence on the
+// 2,400-iteration source model (s2s, confirmed on s2w): the paper's rates (lr 1.25e-5,
+// lambda_s 0.999), BN on the source's running statistics in teacher and student, temperature
+// 0.1 in eq. 5-6. The earlier lr 1e-3 / lambda_s 0.99, chosen on 20-frame sequences, drifts on
+// longer streams. Re-measured on the 4,800-iteration model (results/embedded/long-100-readings)
+// the paper's BN reading (the frame's own statistics) ties this one on s2s and is 2.9 higher on
+// s2w: the next change here, with the tables run again. TENT's 1e-5 is its best in the
+// 100-frame sweep; EATA's and MMTTA-rs's 1e-3 held there; the other baselines keep the better
+// of 1e-4 and 1e-3 from the 20-frame sweep on s2s.
 // A run's task: 2 threads, 1 GB (the 10,000-frame soak peaks at 333 MB resident).
 const char* kEmbedded = R"({
   "name": "embedded",
