@@ -3,6 +3,7 @@
 #pragma once
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "autograd/checkpoint.h"
 #include "comac/data/frame.h"
@@ -25,6 +26,13 @@ struct FrameResult {
   std::vector<std::pair<std::string, double>> analysis_values;
 };
 
+// What a method's predict() reads that adaptation changes, held once so that a publication
+// of new weights walks two lists (Method::prediction_state).
+struct PredictionState {
+  std::vector<models::SourceModel*> models;
+  std::vector<Tensor*> tensors;
+};
+
 class Method {
  public:
   virtual ~Method() = default;
@@ -42,6 +50,10 @@ class Method {
   // the asynchronous mode copies them from the adapting instance into predicting ones built
   // the same way (runner/async_runner.h). None: the prediction never changes.
   virtual std::vector<models::SourceModel*> prediction_models() { return {}; }
+  // What else predict() reads that adaptation changes, copied with those models (CoMAC's queue
+  // centroids when it scores iMPA or xMPF, which weigh by them). Each keeps its shape.
+  virtual std::vector<Tensor*> prediction_tensors() { return {}; }
+  PredictionState prediction_state() { return {prediction_models(), prediction_tensors()}; }
 
   StageTimer& timer() { return timer_; }
   // Fill FrameResult's analysis fields (a method without any ignores it).

@@ -41,12 +41,12 @@ const char* kPaper = R"({
 // N_q 1024, N_enq 50) and fewer views than the paper's 4 x 5 (2 resizes, 3 rotations; its
 // Table 2 finds the 3D views matter most), so that a frame fits in 100 ms.
 // Adaptation settings: CoMAC's are the best reading measured at 100 frames a sequence on the
-// 2,400-iteration source model (s2s, confirmed on s2w): the paper's rates (lr 1.25e-5,
-// lambda_s 0.999), BN on the source's running statistics in teacher and student, temperature
-// 0.1 in eq. 5-6. The earlier lr 1e-3 / lambda_s 0.99, chosen on 20-frame sequences, drifts on
-// longer streams. Re-measured on the 4,800-iteration model (results/embedded/long-100-readings)
-// the paper's BN reading (the frame's own statistics) ties this one on s2s and is 2.9 higher on
-// s2w: the next change here, with the tables run again. TENT's 1e-5 is its best in the
+// 4,800-iteration source models, seeds 1 and 2, s2s and s2w (results/embedded/long-100-readings):
+// the paper's rates (lr 1.25e-5, lambda_s 0.999) and BN (the frame's own statistics), temperature
+// 0.1 in eq. 5-6, and the fused xMPF label scored (the paper leaves open which output it scores):
+// mean xM s2s 21.3 / s2w 42.5, against 19.9 / 42.6 scoring the teacher and 19.7 / 39.5 for the
+// source-BN reading chosen on the 2,400-iteration model. The earlier lr 1e-3 / lambda_s 0.99,
+// chosen on 20-frame sequences, drifts on longer streams. TENT's 1e-5 is its best in the
 // 100-frame sweep; EATA's and MMTTA-rs's 1e-3 held there; the other baselines keep the better
 // of 1e-4 and 1e-3 from the 20-frame sweep on s2s.
 // A run's task: 2 threads, 1 GB (the 10,000-frame soak peaks at 333 MB resident).
@@ -65,8 +65,7 @@ const char* kEmbedded = R"({
                "checkpoint_every": 400, "seed": 1},
   "task": {"threads": 2, "memory_mb": 1024},
   "adapt": {"comac": {"n_q": 1024, "n_enq": 50, "resize": [0.5, 0.75], "rotate": [90, 180, 270],
-                      "lr": 1.25e-5, "lambda_s": 0.999, "bn_teacher": "source", "bn_student": "source",
-                      "impa_temperature": 0.1},
+                      "lr": 1.25e-5, "lambda_s": 0.999, "impa_temperature": 0.1, "predict": "xmpf"},
             "tent": {"lr": 1e-5}, "pslabel": {"lr": 1e-3}, "xmuda_pl": {"lr": 1e-3}, "mmtta": {"lr": 1e-3},
             "mmtta_rs": {"lr": 1e-3}, "cotta": {"lr": 1e-4}, "eata": {"lr": 1e-3}, "eta": {"lr": 1e-3}}
 })";

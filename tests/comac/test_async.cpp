@@ -1,7 +1,7 @@
 // The asynchronous two-core mode. The triple buffer hands over only whole, newest values
 // (two threads, a torn slot would show); the virtual-time schedule is checked against
-// hand-computed timelines; every method's prediction_models() is all its predict() reads
-// (a copy given them predicts the same bits); a threaded run that follows a schedule equals a
+// hand-computed timelines; every method's prediction_state() is all its predict() reads
+// (a copy given it predicts the same bits); a threaded run that follows a schedule equals a
 // serial emulation of that schedule bit for bit, every time; a wall-clock run's recorded
 // schedule, replayed, gives the wall run's bits (no prediction saw half an update); and the
 // errors.
@@ -148,7 +148,7 @@ struct Probs {
 Probs serial_emulation(const std::string& method, const std::vector<data::Frame>& frames, const AsyncSchedule& a) {
   std::unique_ptr<Method> adapter = make_method(method, source(), json::Value(), 5);
   std::unique_ptr<Method> copy = make_method(method, source(), json::Value(), 5);
-  const auto from = adapter->prediction_models(), to = copy->prediction_models();
+  const PredictionState from = adapter->prediction_state(), to = copy->prediction_state();
   Probs out;
   size_t done = 0;
   for (size_t i = 0; i < frames.size(); ++i) {
@@ -157,7 +157,7 @@ Probs serial_emulation(const std::string& method, const std::vector<data::Frame>
         adapter->step(frames[static_cast<size_t>(a.step_frames[done++])]);
         ag::tape().reset();
       }
-      for (size_t m = 0; m < from.size(); ++m) copy_weights_and_buffers(*from[m], *to[m]);
+      copy_prediction(from, to);
     }
     FrameResult r = copy->predict(frames[i]);
     ag::tape().reset();
@@ -199,9 +199,7 @@ TEST_P(EveryMethodAsync, ACopyGivenThePredictionModelsPredictsTheSameBits) {
     a->step(test::random_frame(rng));
     ag::tape().reset();
   }
-  const auto from = a->prediction_models(), to = b->prediction_models();
-  ASSERT_EQ(from.size(), to.size());
-  for (size_t m = 0; m < from.size(); ++m) copy_weights_and_buffers(*from[m], *to[m]);
+  copy_prediction(a->prediction_state(), b->prediction_state());
   const data::Frame f = test::random_frame(rng);
   const FrameResult ra = a->predict(f), rb = b->predict(f);
   ag::tape().reset();
@@ -213,6 +211,35 @@ TEST_P(EveryMethodAsync, ACopyGivenThePredictionModelsPredictsTheSameBits) {
     const FrameResult rf = fresh->predict(f);
     ag::tape().reset();
     EXPECT_FALSE(same(ra.prob3d, rf.prob3d)) << name;
+  }
+}
+
+// CoMAC scoring a fused label reads the queue centroids too: a copy given the teacher alone
+// predicts otherwise once the queues have moved; given the whole state, the same bits. Every
+// reading of comac.predict, so that the student's is copied when it is the one scored.
+TEST(ComacAsync, EveryScoredReadingIsCopiedWithWhatItReads) {
+  for (const char* reading : {"teacher", "student", "impa", "xmpf"}) {
+    const json::Value settings = json::parse(std::string(R"({"tau_cf": 0.0, "predict": ")") + reading + "\"}");
+    std::unique_ptr<Method> a = make_method("comac", source(), settings, 5);
+    std::unique_ptr<Method> b = make_method("comac", source(), settings, 5);
+    std::unique_ptr<Method> c = make_method("comac", source(), settings, 5);
+    Rng rng(23);
+    for (int i = 0; i < 3; ++i) {
+      a->step(test::random_frame(rng));
+      ag::tape().reset();
+    }
+    const PredictionState from = a->prediction_state();
+    copy_prediction(from, b->prediction_state());
+    const PredictionState models_only{from.models, {}};
+    copy_prediction(models_only, {c->prediction_state().models, {}});
+    const data::Frame f = test::random_frame(rng);
+    const FrameResult ra = a->predict(f), rb = b->predict(f), rc = c->predict(f);
+    ag::tape().reset();
+    EXPECT_TRUE(same(ra.prob2d, rb.prob2d)) << reading;
+    EXPECT_TRUE(same(ra.prob3d, rb.prob3d)) << reading;
+    const bool reads_centroids = std::string(reading) == "impa" || std::string(reading) == "xmpf";
+    EXPECT_EQ(from.tensors.size(), reads_centroids ? 2u : 0u) << reading;
+    EXPECT_EQ(same(ra.prob3d, rc.prob3d), !reads_centroids) << reading;
   }
 }
 

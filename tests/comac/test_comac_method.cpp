@@ -25,6 +25,10 @@ ComacSettings small_settings() {
   s.rotate = {90, 180};
   return s;
 }
+// Bit-identical, or both absent.
+bool same(const Tensor& a, const Tensor& b) {
+  return a.defined() && b.defined() ? test::bitwise_equal(a, b) : a.defined() == b.defined();
+}
 bool finite(const Tensor& t) { return !t.defined() || kernels::count_nonfinite(t.data(), t.numel()) == 0; }
 }  // namespace
 
@@ -368,4 +372,46 @@ TEST(ComacMethod, MixedStudentStatisticsMoveAndTheTeacherCanTakeThem) {
   frozen.step(f);
   ag::tape().reset();
   EXPECT_TRUE(test::bitwise_equal(*frozen.student().net3d->buffer_list()[0], source_mean));
+}
+
+// predict() scores what step() scores for the same frame before its update, for every reading
+// of comac.predict (E-Test, the C API and the asynchronous mode predict with predict()); the
+// fused readings differ from the teacher's own (the check can fail), and a frame without its
+// camera scores the 3D side alone.
+TEST(ComacMethod, PredictScoresWhatTheStepScoresForEveryReading) {
+  models::SourceModel src = test::tiny_source();
+  Tensor teacher3d;
+  for (ComacPredict reading : {ComacPredict::Teacher, ComacPredict::Student, ComacPredict::Impa, ComacPredict::Xmpf}) {
+    ComacSettings s = small_settings();
+    s.predict = reading;
+    ComacMethod m(src, s, 7);
+    Rng rng(11);
+    for (int it = 0; it < 3; ++it) {
+      m.step(test::random_frame(rng));
+      ag::tape().reset();
+    }
+    data::Frame f = test::random_frame(rng);
+    for (int camera = 1; camera >= 0; --camera) {
+      if (!camera) f.image = Tensor();
+      const FrameResult p = m.predict(f);
+      ag::tape().reset();
+      ComacMethod twin(src, s, 7);  // the same history, then step() on f
+      Rng rng2(11);
+      for (int it = 0; it < 3; ++it) {
+        twin.step(test::random_frame(rng2));
+        ag::tape().reset();
+      }
+      const FrameResult st = twin.step(f);
+      ag::tape().reset();
+      EXPECT_TRUE(same(p.prob3d, st.prob3d)) << static_cast<int>(reading) << " camera " << camera;
+      EXPECT_EQ(p.prob2d.defined(), static_cast<bool>(camera)) << static_cast<int>(reading);
+      if (camera) {
+        EXPECT_TRUE(same(p.prob2d, st.prob2d)) << static_cast<int>(reading);
+      }
+      if (camera && reading == ComacPredict::Teacher) teacher3d = p.prob3d.clone();
+      if (camera && reading == ComacPredict::Xmpf) {
+        EXPECT_FALSE(same(p.prob3d, teacher3d));
+      }
+    }
+  }
 }

@@ -196,7 +196,64 @@ void ComacMethod::update_queues(int m, const Tensor& anchors, const IntTensor& c
   if (s_.renorm_centroids) renormalize_rows(md.centroids);
 }
 
-FrameResult ComacMethod::predict(const data::Frame& f) { return predict_frame(ts_.teacher, f); }
+// The scored reading without adapting: the same prediction step() scores for this frame
+// (the teacher's, or iMPA's or xMPF's labels from the teacher's forwards and the current
+// centroids, or the student's).
+FrameResult ComacMethod::predict(const data::Frame& f) {
+  if (s_.predict == ComacPredict::Teacher) return predict_frame(ts_.teacher, f);
+  if (s_.predict == ComacPredict::Student) return predict_frame(ts_.student.model, f);
+  if (f.num_points() == 0) return empty_result(K_);
+  ag::NoGradGuard ng;
+  TeacherOut t[2];
+  teachers(f, t, nullptr);
+  FrameResult r;
+  const Tensor pxm = fuse(t, f.num_points());
+  r.pseudo_label = eval::argmax_rows(pxm);
+  score(t, pxm, r);
+  return r;
+}
+
+std::vector<models::SourceModel*> ComacMethod::prediction_models() {
+  if (s_.predict == ComacPredict::Student) return {&ts_.student.model};
+  return {&ts_.teacher};
+}
+
+std::vector<Tensor*> ComacMethod::prediction_tensors() {
+  if (s_.predict != ComacPredict::Impa && s_.predict != ComacPredict::Xmpf) return {};
+  return {&mod_[k2D].centroids, &mod_[k3D].centroids};
+}
+
+// eq. 8-10: the modalities' iMPA outputs fused by their weights; a missing one weighs zero.
+Tensor ComacMethod::fuse(const TeacherOut* t, int64_t n) {
+  Tensor pxm = Tensor::empty({n, K_});
+  StageTimer::Scope sc(timer_, "iMPA + xMPF");
+  kernels::xmpf_fuse(pxm.data(), t[0].present ? t[0].p_hat.data() : nullptr, t[0].present ? t[0].w_hat.data() : nullptr,
+                     t[1].p_hat.data(), t[1].w_hat.data(), n, K_, s_.no_xmpf);
+  return pxm;
+}
+
+// The scored prediction (1.11.10) into r, made before the update. The student's comes from
+// its forward, set by the caller.
+void ComacMethod::score(const TeacherOut* t, const Tensor& pxm, FrameResult& r) const {
+  switch (s_.predict) {
+    case ComacPredict::Teacher:
+      if (t[0].present) r.prob2d = t[0].prob;
+      r.prob3d = t[1].prob;
+      break;
+    case ComacPredict::Impa:
+      if (t[0].present) r.prob2d = s_.use_logits ? ag::softmax_probabilities(t[0].p_hat) : t[0].p_hat;
+      r.prob3d = s_.use_logits ? ag::softmax_probabilities(t[1].p_hat) : t[1].p_hat;
+      break;
+    case ComacPredict::Xmpf: {
+      Tensor q = s_.use_logits ? ag::softmax_probabilities(pxm) : pxm;
+      if (t[0].present) r.prob2d = q;
+      r.prob3d = q;
+      break;
+    }
+    case ComacPredict::Student:
+      break;
+  }
+}
 
 // The teacher forwards of a frame (3D raw and rotations; 2D raw and each resized view) are
 // independent: read-only networks (BN with batch statistics, no dropout), a thread-local tape
@@ -211,16 +268,16 @@ FrameResult ComacMethod::predict(const data::Frame& f) { return predict_frame(ts
 // The student's 2D forward needs nothing of the teacher, so it runs among them too, pinned to
 // the calling thread (its tape is that thread's), before that thread joins the teacher jobs;
 // its 3D forward waits for the teacher's raw cloud (it takes over its voxels and maps).
-void ComacMethod::teachers(const data::Frame& f, TeacherOut* t, ModalOutputs& so) {
+void ComacMethod::teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so) {
   if (s_.bn_teacher == BnStats::Student) copy_buffers(ts_.student.model, ts_.teacher);
-  const int pinned = f.image.defined() ? 1 : 0;
+  const int pinned = so && f.image.defined() ? 1 : 0;
   const int jobs = pinned + 1 + (f.image.defined() ? 1 + views_.count(k2D) : 0);
   struct Args {
     const data::Frame* f;
     TeacherOut* t;
     ModalOutputs* so;
     int pinned;
-  } a{&f, t, &so, pinned};
+  } a{&f, t, so, pinned};
   // Two pointers captured, within std::function's inline buffer: no allocation per frame.
   jobs_.run(
       jobs,
@@ -244,36 +301,12 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   // Steps 1-3: teacher raw + views, iMPA, per modality.
   TeacherOut t[2];
   ModalOutputs so;  // the student's forward: 2D among the teacher jobs, 3D below
-  teachers(f, t, so);
-  // Step 4: xMPF (eq. 8-10). A missing modality has weight zero.
-  Tensor pxm = Tensor::empty({n, K_});
-  {
-    StageTimer::Scope sc(timer_, "iMPA + xMPF");
-    kernels::xmpf_fuse(pxm.data(), t[0].present ? t[0].p_hat.data() : nullptr,
-                       t[0].present ? t[0].w_hat.data() : nullptr, t[1].p_hat.data(), t[1].w_hat.data(), n, K_,
-                       s_.no_xmpf);
-  }
+  teachers(f, t, &so);
+  // Step 4: xMPF (eq. 8-10), the pseudo label.
+  const Tensor pxm = fuse(t, n);
   IntTensor y = eval::argmax_rows(pxm);
   r.pseudo_label = y;
-  // The scored prediction, made before the update.
-  switch (s_.predict) {
-    case ComacPredict::Teacher:
-      if (t[0].present) r.prob2d = t[0].prob;
-      r.prob3d = t[1].prob;
-      break;
-    case ComacPredict::Impa:
-      if (t[0].present) r.prob2d = s_.use_logits ? ag::softmax_probabilities(t[0].p_hat) : t[0].p_hat;
-      r.prob3d = s_.use_logits ? ag::softmax_probabilities(t[1].p_hat) : t[1].p_hat;
-      break;
-    case ComacPredict::Xmpf: {
-      Tensor q = s_.use_logits ? ag::softmax_probabilities(pxm) : pxm;
-      if (t[0].present) r.prob2d = q;
-      r.prob3d = q;
-      break;
-    }
-    case ComacPredict::Student:
-      break;  // below, from the student's forward
-  }
+  score(t, pxm, r);  // the scored prediction, made before the update (the student's below)
 
   // Step 5: student on the raw input; CMQ update; losses.
   {

@@ -29,7 +29,9 @@ class ComacMethod : public Method {
   void save_state(ag::Checkpoint& ck) const override;
   void load_state(const ag::Checkpoint& ck) override;
   json::Value settings() const override { return s_.to_json(); }
-  std::vector<models::SourceModel*> prediction_models() override { return {&ts_.teacher}; }
+  // The teacher (the student when it is scored), and the centroids when iMPA or xMPF is.
+  std::vector<models::SourceModel*> prediction_models() override;
+  std::vector<Tensor*> prediction_tensors() override;
 
   // For tests and the cost table.
   const kernels::ClassQueues& queues(int modality) const { return mod_[modality].queues; }
@@ -73,7 +75,10 @@ class ComacMethod : public Method {
   // eq. 3-7 for modality m from fw_ (then released).
   TeacherOut teacher_out(int m, const data::Frame& f);
   // Both modalities' teachers, and the student's 2D forward into so among their jobs.
-  void teachers(const data::Frame& f, TeacherOut* t, ModalOutputs& so);
+  // (so null: the teachers alone, for predict()).
+  void teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so);
+  Tensor fuse(const TeacherOut* t, int64_t n);  // xMPF, eq. 8-10
+  void score(const TeacherOut* t, const Tensor& pxm, FrameResult& r) const;
   void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
   void update_queues(int m, const Tensor& anchors, const IntTensor& counts, bool restore);
   void add_diagnostics(const TeacherOut* t, const IntTensor& y, FrameResult& r) const;

@@ -68,6 +68,14 @@ void copy_weights_and_buffers(const models::SourceModel& from, models::SourceMod
       "copy_weights_and_buffers: parameters");
 }
 
+void copy_prediction(const PredictionState& from, const PredictionState& to) {
+  COMAC_CHECK(from.models.size() == to.models.size() && from.tensors.size() == to.tensors.size(),
+              "copy_prediction: ", from.models.size(), " models and ", from.tensors.size(), " tensors into ",
+              to.models.size(), " and ", to.tensors.size());
+  for (size_t i = 0; i < from.models.size(); ++i) copy_weights_and_buffers(*from.models[i], *to.models[i]);
+  for (size_t i = 0; i < from.tensors.size(); ++i) to.tensors[i]->copy_from(*from.tensors[i]);
+}
+
 EmaPairs::EmaPairs(const models::SourceModel& teacher, const models::SourceModel& student) {
   pair(*teacher.net2d, *student.net2d, "net2d");
   pair(*teacher.net3d, *student.net3d, "net3d");

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "autograd/nn/module.h"
+#include "comac/methods/method.h"
 #include "comac/models/source_model.h"
 #include "comac/util/json.h"
 
@@ -32,6 +33,10 @@ void copy_buffers(const models::SourceModel& from, models::SourceModel& to);
 // Every parameter and buffer value of `from` into `to` (the same architecture), allocating
 // nothing: the asynchronous mode's publication of new weights.
 void copy_weights_and_buffers(const models::SourceModel& from, models::SourceModel& to);
+
+// One method's prediction state into another's of the same method (Method::prediction_state),
+// allocating nothing; a count or shape that differs is a comac::Error.
+void copy_prediction(const PredictionState& from, const PredictionState& to);
 
 // teacher <- lambda * teacher + (1 - lambda) * student over the parameters that take
 // gradients in the student, paired by name once at construction (a name or shape that differs

@@ -28,14 +28,16 @@ AsyncEngine::AsyncEngine(Method& adapter, const std::function<std::unique_ptr<Me
                          const AsyncSchedule* follow)
     : adapter_(adapter), plan_(follow) {
   COMAC_CHECK(static_cast<bool>(make_copy), "asynchronous mode: no way to build the predicting copies");
-  from_ = adapter_.prediction_models();
+  from_ = adapter_.prediction_state();
   for (int c = 0; c < 3; ++c) {
     copies_[c] = make_copy();
     COMAC_CHECK(copies_[c] && copies_[c]->name() == adapter_.name(), "asynchronous mode: the copy of ",
                 adapter_.name(), " is ", copies_[c] ? copies_[c]->name() : "nothing");
-    to_[c] = copies_[c]->prediction_models();
-    COMAC_CHECK(to_[c].size() == from_.size(), "asynchronous mode: ", adapter_.name(), " predicts with ",
-                from_.size(), " models, its copy with ", to_[c].size());
+    to_[c] = copies_[c]->prediction_state();
+    COMAC_CHECK(to_[c].models.size() == from_.models.size() && to_[c].tensors.size() == from_.tensors.size(),
+                "asynchronous mode: ", adapter_.name(), " predicts with ", from_.models.size(), " models and ",
+                from_.tensors.size(), " tensors, its copy with ", to_[c].models.size(), " and ",
+                to_[c].tensors.size());
   }
   republish();
   if (plan_) handed_.resize(plan_->step_frames.size());
@@ -49,7 +51,7 @@ AsyncEngine::~AsyncEngine() {
 
 void AsyncEngine::republish() {
   for (int c = 0; c < 3; ++c) {
-    for (size_t i = 0; i < from_.size(); ++i) copy_weights_and_buffers(*from_[i], *to_[c][i]);
+    copy_prediction(from_, to_[c]);
     version_[c] = steps_done_.load();
   }
 }
@@ -150,7 +152,7 @@ void AsyncEngine::adapt_loop() {
       {
         StageTimer::Scope sc(adapter_.timer(), "publish");
         const int b = weights_.back();
-        for (size_t i = 0; i < from_.size(); ++i) copy_weights_and_buffers(*from_[i], *to_[b][i]);
+        copy_prediction(from_, to_[b]);
         version_[b] = s + 1;
         weights_.publish();
       }

@@ -59,7 +59,7 @@ class AsyncEngine {
   Method& adapter_;
   const AsyncSchedule* plan_;
   std::unique_ptr<Method> copies_[3];
-  std::vector<models::SourceModel*> from_, to_[3];
+  PredictionState from_, to_[3];
   // Frames to the adapting thread: on the wall clock the newest handed over ...
   TripleIndex frames_;
   data::Frame frame_slot_[3];
