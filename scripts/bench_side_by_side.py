@@ -8,7 +8,7 @@ before every round. The JSON is rewritten after every invocation.
 
 usage: bench_side_by_side.py OLD_BIN NEW_BIN FILTER OUT.json [ROUNDS] [REPS] [--old-label S] [--new-label S]
 """
-import json, statistics, subprocess, sys, time
+import json, re, statistics, subprocess, sys, time
 
 
 def run(binary, flt, reps):
@@ -22,7 +22,7 @@ def fastest(result):
     for b in result["benchmarks"]:
         if b.get("run_type") != "iteration":
             continue
-        name = b["run_name"].replace("/min_time:8.000", "").replace("/real_time", "")
+        name = re.sub(r"/min_time:[0-9.]+|/real_time", "", b["run_name"])
         ms = b["real_time"] if b.get("time_unit") == "ms" else b["real_time"] / 1e6
         best[name] = min(best.get(name, ms), ms)
     return best

@@ -377,7 +377,7 @@ TEST(ComacMethod, MixedStudentStatisticsMoveAndTheTeacherCanTakeThem) {
 // predict() scores what step() scores for the same frame before its update, for every reading
 // of comac.predict (E-Test, the C API and the asynchronous mode predict with predict()); the
 // fused readings differ from the teacher's own (the check can fail), and a frame without its
-// camera scores the 3D side alone.
+// camera scores the 3D side alone; predicting adds nothing to the steps' stage costs.
 TEST(ComacMethod, PredictScoresWhatTheStepScoresForEveryReading) {
   models::SourceModel src = test::tiny_source();
   Tensor teacher3d;
@@ -393,8 +393,10 @@ TEST(ComacMethod, PredictScoresWhatTheStepScoresForEveryReading) {
     data::Frame f = test::random_frame(rng);
     for (int camera = 1; camera >= 0; --camera) {
       if (!camera) f.image = Tensor();
+      const double stepped_ms = m.timer().total_ms();
       const FrameResult p = m.predict(f);
       ag::tape().reset();
+      EXPECT_EQ(m.timer().total_ms(), stepped_ms) << "predict() charged a step's stage costs";
       ComacMethod twin(src, s, 7);  // the same history, then step() on f
       Rng rng2(11);
       for (int it = 0; it < 3; ++it) {

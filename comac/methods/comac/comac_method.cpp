@@ -205,9 +205,9 @@ FrameResult ComacMethod::predict(const data::Frame& f) {
   if (f.num_points() == 0) return empty_result(K_);
   ag::NoGradGuard ng;
   TeacherOut t[2];
-  teachers(f, t, nullptr);
+  teachers(f, t, nullptr, predict_timer_);
   FrameResult r;
-  const Tensor pxm = fuse(t, f.num_points());
+  const Tensor pxm = fuse(t, f.num_points(), predict_timer_);
   r.pseudo_label = eval::argmax_rows(pxm);
   score(t, pxm, r);
   return r;
@@ -224,9 +224,9 @@ std::vector<Tensor*> ComacMethod::prediction_tensors() {
 }
 
 // eq. 8-10: the modalities' iMPA outputs fused by their weights; a missing one weighs zero.
-Tensor ComacMethod::fuse(const TeacherOut* t, int64_t n) {
+Tensor ComacMethod::fuse(const TeacherOut* t, int64_t n, StageTimer& timer) {
   Tensor pxm = Tensor::empty({n, K_});
-  StageTimer::Scope sc(timer_, "iMPA + xMPF");
+  StageTimer::Scope sc(timer, "iMPA + xMPF");
   kernels::xmpf_fuse(pxm.data(), t[0].present ? t[0].p_hat.data() : nullptr, t[0].present ? t[0].w_hat.data() : nullptr,
                      t[1].p_hat.data(), t[1].w_hat.data(), n, K_, s_.no_xmpf);
   return pxm;
@@ -268,7 +268,7 @@ void ComacMethod::score(const TeacherOut* t, const Tensor& pxm, FrameResult& r) 
 // The student's 2D forward needs nothing of the teacher, so it runs among them too, pinned to
 // the calling thread (its tape is that thread's), before that thread joins the teacher jobs;
 // its 3D forward waits for the teacher's raw cloud (it takes over its voxels and maps).
-void ComacMethod::teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so) {
+void ComacMethod::teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so, StageTimer& timer) {
   if (s_.bn_teacher == BnStats::Student) copy_buffers(ts_.student.model, ts_.teacher);
   const int pinned = so && f.image.defined() ? 1 : 0;
   const int jobs = pinned + 1 + (f.image.defined() ? 1 + views_.count(k2D) : 0);
@@ -287,8 +287,8 @@ void ComacMethod::teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so
         a.so->out[k2D] = ts_.student.model.net2d->forward(a.f->image, a.f->pixels);
         a.so->present[k2D] = true;
       },
-      timer_, pinned);
-  StageTimer::Scope sc(timer_, "iMPA + xMPF");
+      timer, pinned);
+  StageTimer::Scope sc(timer, "iMPA + xMPF");
   t[k2D] = teacher_out(k2D, f);
 }
 
@@ -301,9 +301,9 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   // Steps 1-3: teacher raw + views, iMPA, per modality.
   TeacherOut t[2];
   ModalOutputs so;  // the student's forward: 2D among the teacher jobs, 3D below
-  teachers(f, t, &so);
+  teachers(f, t, &so, timer_);
   // Step 4: xMPF (eq. 8-10), the pseudo label.
-  const Tensor pxm = fuse(t, n);
+  const Tensor pxm = fuse(t, n, timer_);
   IntTensor y = eval::argmax_rows(pxm);
   r.pseudo_label = y;
   score(t, pxm, r);  // the scored prediction, made before the update (the student's below)

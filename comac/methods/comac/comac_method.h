@@ -75,9 +75,9 @@ class ComacMethod : public Method {
   // eq. 3-7 for modality m from fw_ (then released).
   TeacherOut teacher_out(int m, const data::Frame& f);
   // Both modalities' teachers, and the student's 2D forward into so among their jobs.
-  // (so null: the teachers alone, for predict()).
-  void teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so);
-  Tensor fuse(const TeacherOut* t, int64_t n);  // xMPF, eq. 8-10
+  // (so null: the teachers alone, for predict()). Stages go to `timer`.
+  void teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so, StageTimer& timer);
+  Tensor fuse(const TeacherOut* t, int64_t n, StageTimer& timer);  // xMPF, eq. 8-10
   void score(const TeacherOut* t, const Tensor& pxm, FrameResult& r) const;
   void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
   void update_queues(int m, const Tensor& anchors, const IntTensor& counts, bool restore);
@@ -91,6 +91,9 @@ class ComacMethod : public Method {
   Forwards fw_[2];
   std::vector<int> order2d_;  // the 2D jobs' views (-1: raw), longest first
   JobScheduler jobs_;
+  // predict()'s stages: kept out of timer_, whose totals a run divides by its adapted frames
+  // (an E-Test pass or a C API predict is no part of a step's cost).
+  StageTimer predict_timer_;
   Rng rng_;
   int64_t K_;
   int64_t frames_ = 0, restores_ = 0, enqueues_ = 0;
