@@ -10,6 +10,16 @@ find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 #   comac_capi  the C API for embedders (capi/comac.h), over the core alone
 #   comac_lib   all of them (comac::comac), as before; comac::register_all() registers both
 comac_add_layer(comac_core DEPS comac_autograd PNG::PNG EXCLUDE "/comac/(cli|capi|data/sim|methods/lame)/")
+# The commit the binary is built from (comac::build_commit, in every results file): regenerated
+# at each build, rewritten only when it changes.
+set(COMAC_BUILD_COMMIT_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/build_commit.cpp)
+set(COMAC_BUILD_COMMIT_CMD ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${COMAC_BUILD_COMMIT_CPP}
+    -P ${PROJECT_SOURCE_DIR}/cmake/build_commit.cmake)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/generated)
+execute_process(COMMAND ${COMAC_BUILD_COMMIT_CMD})
+add_custom_target(comac_build_commit COMMAND ${COMAC_BUILD_COMMIT_CMD} BYPRODUCTS ${COMAC_BUILD_COMMIT_CPP} VERBATIM)
+target_sources(comac_core PRIVATE ${COMAC_BUILD_COMMIT_CPP})
+add_dependencies(comac_core comac_build_commit)
 comac_add_layer(comac_sim DIR data/sim DEPS comac_core embree)
 comac_add_layer(comac_lame DIR methods/lame DEPS comac_core ${CHOLMOD_LIBRARY})
 target_include_directories(comac_lame PUBLIC ${CHOLMOD_INCLUDE_DIR})  # lame/affinity.h includes cholmod.h

@@ -18,6 +18,7 @@ json::Value build_json() {
   b["arch"] = build_arch();
   b["simd"] = build_simd();
   b["embree_isa"] = data::simulator_embree_isa();
+  b["source_modified"] = build_source_modified();
   b["threads"] = static_cast<int64_t>(num_threads());
   return b;
 }

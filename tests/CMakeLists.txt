@@ -31,6 +31,7 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
   target_include_directories(test_sparse_conv PRIVATE /usr/include/suitesparse)
   comac_add_test_suite(autograd comac_autograd)
   comac_add_test_suite(comac comac_lib)
+  target_compile_definitions(test_comac PRIVATE COMAC_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # test_build_commit.cpp
   # The simulator's tests once more under each Embree ISA (COMAC_EMBREE_ISA), with every ray
   # packet's lanes poisoned until filled (COMAC_SIM_POISON_RAYS): Embree takes another kernel
   # path per ISA, and a lane left undefined trips some of them only. An ISA this CPU lacks

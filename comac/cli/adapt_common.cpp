@@ -17,17 +17,6 @@ std::string command_line(int argc, char** argv, const std::string& prefix) {
   return s;
 }
 
-std::string git_commit() {
-  FILE* p = ::popen("git rev-parse HEAD 2>/dev/null", "r");
-  if (!p) return "unknown";
-  char buf[64] = {0};
-  const bool ok = std::fgets(buf, sizeof buf, p) != nullptr;
-  ::pclose(p);
-  std::string s = ok ? buf : "";
-  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
-  return s.size() == 40 ? s : "unknown";
-}
-
 data::Stream target_stream(const models::Preset& p, const std::string& bench, bool reverse, int64_t frames,
                            uint64_t stream_seed) {
   COMAC_CHECK(bench == "s2s" || bench == "s2w", "--bench '", bench, "': adaptation runs on s2s or s2w");

@@ -15,8 +15,6 @@ namespace comac::cli {
 
 // The command as typed (for results files): prefix + the words.
 std::string command_line(int argc, char** argv, const std::string& prefix);
-// The git commit of the working directory's repository, or "unknown".
-std::string git_commit();
 using models::apply_overrides;  // comac/models/adapt_settings.h
 // Where source models live: the ones the repository ships in checkpoints/<preset>/ (committed),
 // the ones a run pre-trains in its run folder, runs/<preset>/ by default (ignored by git, as

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "comac/cli/adapt_common.h"
+#include "comac/version.h"
 #include "comac/cli/table_plan.h"
 #include "comac/cli/args.h"
 #include "comac/methods/method.h"
@@ -162,7 +163,7 @@ int cmd_adapt(int argc, char** argv) {
   meta["frames"] = args.get_int("frames");
   meta["set"] = args.get("set");
   if (realtime_hz > 0) meta["realtime"] = realtime_label(realtime_hz, async);
-  meta["commit"] = git_commit();
+  meta["commit"] = std::string(build_commit());
   meta["checkpoint_sha256"] = sha256_file(args.get("ckpt"), "checkpoint");
   meta["command_line"] = command_line(argc, argv, "comac adapt");
   write_results(out, stem, rows, classes, meta);

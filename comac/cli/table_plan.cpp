@@ -182,7 +182,7 @@ Plan make_plan(const PlanRequest& q, const std::string& runs_dir) {
   plan.request = q;
   plan.runs_dir = runs_dir;
   const json::Value build = build_json();
-  const std::string commit = git_commit();
+  const std::string commit = std::string(build_commit());
   std::map<std::string, std::string> sha;
   for (const std::string& b : q.benches) {
     COMAC_CHECK(q.checkpoints.count(b), "comac table: no source checkpoint for ", b);

@@ -11,8 +11,6 @@ comac=$1 here=$2
 . "$here/tiny_table_env.sh"
 command -v parallel >/dev/null || { echo "GNU parallel is not installed (scripts/install-deps.sh)"; exit 1; }
 ms() { date +%s%3N; }
-# A repository of its own, so that the runs have a commit to record and the test can make another.
-git init -q . && git -c user.name=t -c user.email=t@t commit -q --allow-empty -m first
 t=(--preset "$here/tiny_preset.json" --bench s2s --ckpt-s2s pt/source.ckpt --methods source,comac --frames 2)
 
 start=$(ms)
@@ -72,15 +70,23 @@ grep -q "counted once" kill-collect.log || { echo "the copy in a second folder w
 [ ! -e kill/missing.plan ] || { echo "kill/missing.plan left behind after a complete collect"; exit 1; }
 python3 "$here/compare_tables.py" inproc kill
 
-# 3. Another commit: the results of the first are refused, naming the file and the field,
-#    unless --allow-mixed, which the table then says.
-git -c user.name=t -c user.email=t@t commit -q --allow-empty -m second
-if "$comac" table "${t[@]}" --out mixed --collect par/runs >mixed.log 2>&1; then
+# 3. Another commit: results a build of another commit wrote (their "commit", which is the
+#    commit the binary was built from) are refused, naming the file and the field, unless
+#    --allow-mixed, which the table then says.
+mkdir other && cp -r par/runs other/
+python3 - other/runs/s2s_comac_seed1_stream1_*.json <<'PY'
+import json, sys
+for f in sys.argv[1:]:
+    d = json.load(open(f))
+    d["commit"] = "0123456789abcdef0123456789abcdef01234567"
+    json.dump(d, open(f, "w"))
+PY
+if "$comac" table "${t[@]}" --out mixed --collect other/runs >mixed.log 2>&1; then
   echo "results of another commit were collected without --allow-mixed"; exit 1
 fi
-grep -q "par/runs/s2s_comac_seed1_stream1_[0-9a-f]*\.json: commit is " mixed.log ||
+grep -q "other/runs/s2s_comac_seed1_stream1_[0-9a-f]*\.json: commit is \"0123456789abcdef" mixed.log ||
   { echo "the refusal does not name the file and the field:"; cat mixed.log; exit 1; }
-"$comac" table "${t[@]}" --out mixed --collect par/runs --allow-mixed >/dev/null
+"$comac" table "${t[@]}" --out mixed --collect other/runs --allow-mixed >/dev/null
 grep -q "Mixed results" mixed/README.md || { echo "the --allow-mixed table does not say so"; exit 1; }
 python3 "$here/compare_tables.py" inproc mixed
 
