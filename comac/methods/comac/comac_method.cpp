@@ -258,9 +258,9 @@ void ComacMethod::score(const TeacherOut* t, const Tensor& pxm, FrameResult& r) 
 // The teacher forwards of a frame (3D raw and rotations; 2D raw and each resized view) are
 // independent: read-only networks (BN with batch statistics, no dropout), a thread-local tape
 // and arenas, a locked storage pool; the scheduler runs them in turn or side by side
-// (common/job_scheduler.h). Measured (BM_ComacFrame, 2 threads, one run): embedded preset
-// 112.7 ms per frame in turn, 99.5 as jobs; paper preset 2646 vs 2588 ms, little there: two big
-// 2D forwards side by side contend for the shared caches and memory. Job 0 is the whole 3D
+// (common/job_scheduler.h). Measured by BM_ComacFrame (teacher_jobs 0: in turn, 1: as jobs;
+// bench/results/): jobs pay on the embedded preset, little on the paper's, where two big 2D
+// forwards side by side contend for the shared caches and memory. Job 0 is the whole 3D
 // side, started first as the longest chain; then the 2D raw forward and the views by
 // decreasing size. Each job also makes its views' predictions and normalised features, and
 // job 0 ends with the 3D half of iMPA, so only the 2D half is left after the jobs. The views
