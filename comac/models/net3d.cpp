@@ -37,14 +37,17 @@ NetOutput Net3D::forward(const Tensor& points, const float* offset) {
   return backbone_and_heads(points);
 }
 
+bool Net3D::holds_frame_of(const Tensor& points) const {
+  return !frame_offset_ && frame_points_ && points.defined() && frame_points_ == points.data() &&
+         frame_shape_ == points.shape();
+}
+
 NetOutput Net3D::forward_on_frame_of(Net3D& donor, const Tensor& points) {
   const sparse::VoxelizeOptions &a = cfg_.scn.voxelize, &b = donor.cfg_.scn.voxelize;
   const bool same_settings = a.scale == b.scale && a.full_scale == b.full_scale && a.shift_to_min == b.shift_to_min &&
                              a.batch == b.batch && a.out_of_extent == b.out_of_extent && a.offset[0] == b.offset[0] &&
                              a.offset[1] == b.offset[1] && a.offset[2] == b.offset[2];
-  if (&donor == this || !same_settings || donor.frame_offset_ || !donor.frame_points_ || !points.defined() ||
-      donor.frame_points_ != points.data() || donor.frame_shape_ != points.shape())
-    return forward(points);
+  if (&donor == this || !same_settings || !donor.holds_frame_of(points)) return forward(points);
   std::swap(vox_, donor.vox_);
   maps_.swap_frame(donor.maps_);
   frame_points_ = donor.frame_points_;

@@ -32,6 +32,9 @@ class Net3D : public ag::Module {
   // (the donor gets this net's old buffers for its next frame) instead of being built again.
   // A teacher and its student on one frame's cloud build them once. Otherwise: forward(points).
   NetOutput forward_on_frame_of(Net3D& donor, const Tensor& points);
+  // Whether forward_on_frame_of(*this, points) would take this net's frame (a method with
+  // several nets on one cloud picks its donor with it).
+  bool holds_frame_of(const Tensor& points) const;
   const Net3DConfig& config() const { return cfg_; }
   int64_t feature_dim() const { return cfg_.scn.m; }
   int64_t last_out_of_extent() const { return vox_.out_of_extent; }

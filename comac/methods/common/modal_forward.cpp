@@ -7,21 +7,27 @@
 
 namespace comac::methods {
 
-ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f) {
+namespace {
+ModalOutputs forward_both(models::SourceModel& model, const data::Frame& f, models::SourceModel* donor) {
   ModalOutputs o;
   if (f.image.defined()) {
     o.out[k2D] = model.net2d->forward(f.image, f.pixels);
     o.present[k2D] = true;
   }
-  o.out[k3D] = model.net3d->forward(f.points);
+  o.out[k3D] = donor ? model.net3d->forward_on_frame_of(*donor->net3d, f.points) : model.net3d->forward(f.points);
   o.present[k3D] = true;
   return o;
 }
+}  // namespace
+
+ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f) {
+  return forward_both(model, f, nullptr);
+}
 
 ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f, StageTimer& timer,
-                                const char* stage) {
+                                const char* stage, models::SourceModel* donor) {
   StageTimer::Scope sc(timer, stage);
-  return forward_modalities(model, f);
+  return forward_both(model, f, donor);
 }
 
 void set_probabilities(FrameResult& r, const ModalOutputs& o) {

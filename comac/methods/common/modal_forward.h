@@ -15,9 +15,12 @@ struct ModalOutputs {
 
 // With gradients where the parameters take them (the caller sets NoGradGuard for inference).
 ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f);
-// The same, its wall-clock time added to `timer` as `stage`.
+// The same, its wall-clock time added to `timer` as `stage`. With a donor, the 3D network runs
+// on the voxels and kernel maps the donor's 3D network built for this frame's cloud
+// (models::Net3D::forward_on_frame_of: the same bits, the cloud voxelised and mapped once for
+// a teacher and its student); an ordinary forward when the donor holds no frame of these points.
 ModalOutputs forward_modalities(models::SourceModel& model, const data::Frame& f, StageTimer& timer,
-                                const char* stage);
+                                const char* stage, models::SourceModel* donor = nullptr);
 // Softmax of each present modality's logits into r.prob2d / r.prob3d.
 void set_probabilities(FrameResult& r, const ModalOutputs& o);
 // A model's prediction of a frame with no adaptation (no gradients recorded); empty frames

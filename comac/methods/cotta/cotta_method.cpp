@@ -52,6 +52,7 @@ Tensor CottaMethod::target_logits(int m, const data::Frame& f) {
   const ViewSet& views = views_;
   if (confidence >= s_.p_th || views.count(m) == 0) {
     StageTimer::Scope sc(timer_, "teacher forward");
+    if (m == k3D) return ts_.teacher.net3d->forward_on_frame_of(*anchor_.net3d, f.points).logits.value();
     return view_forward(ts_.teacher, m, -1, f, views).logits.value();
   }
   StageTimer::Scope sc(timer_, "teacher views");
@@ -75,7 +76,10 @@ FrameResult CottaMethod::step(const data::Frame& f) {
   if (f.num_points() == 0) return empty_result(K);
   frames_++;
   FrameResult r = predict(f);
-  ModalOutputs so = forward_modalities(ts_.student.model, f, timer_, "student forward");
+  // The raw cloud's voxels and maps, built once by the anchor: the teacher took them over when
+  // it predicted from the raw cloud, else the anchor still holds them.
+  models::SourceModel* donor = ts_.teacher.net3d->holds_frame_of(f.points) ? &ts_.teacher : &anchor_;
+  ModalOutputs so = forward_modalities(ts_.student.model, f, timer_, "student forward", donor);
   ag::Var loss[2];
   for (int m = 0; m < 2; ++m)
     if (so.present[m]) loss[m] = ag::soft_cross_entropy(so.logits(m), m == k2D ? r.prob2d : r.prob3d);

@@ -49,6 +49,7 @@ class CottaMethod : public Method {
   json::Value settings() const override { return s_.to_json(); }
   std::vector<models::SourceModel*> prediction_models() override { return {&ts_.teacher}; }
   const models::SourceModel& student() const { return ts_.student.model; }
+  const models::SourceModel& teacher() const { return ts_.teacher; }
   const models::SourceModel& anchor() const { return anchor_; }
   int64_t augmented_frames(int modality) const { return augmented_[modality]; }
   int64_t restored() const { return restored_; }

@@ -48,7 +48,7 @@ FrameResult MmttaMethod::step(const data::Frame& f) {
     slow = forward_modalities(ts_.teacher, f, timer_, "slow forward");
   }
   set_probabilities(r, slow);
-  ModalOutputs fast = forward_modalities(ts_.student.model, f, timer_, "fast forward");
+  ModalOutputs fast = forward_modalities(ts_.student.model, f, timer_, "fast forward", &ts_.teacher);
   ag::Var loss[2];
   {
     StageTimer::Scope sc(timer_, "pseudo-labels");

@@ -44,7 +44,7 @@ FrameResult PslabelMethod::step(const data::Frame& f) {
     ag::NoGradGuard ng;
     set_probabilities(r, forward_modalities(ts_.teacher, f));
   }
-  ModalOutputs so = forward_modalities(ts_.student.model, f, timer_, "student forward");
+  ModalOutputs so = forward_modalities(ts_.student.model, f, timer_, "student forward", ema ? &ts_.teacher : nullptr);
   if (!ema) set_probabilities(r, so);
   ag::Var loss[2];
   {
