@@ -7,9 +7,17 @@ set(commit "unknown")
 set(modified "false")
 find_package(Git QUIET)
 if(GIT_FOUND)
+  # Only a repository whose top is the source tree itself: a copy of the sources inside some
+  # other repository (an unpacked tarball in a monorepo) would name that repository's HEAD.
+  execute_process(COMMAND ${GIT_EXECUTABLE} -C ${SRC} rev-parse --show-toplevel
+                  OUTPUT_VARIABLE top RESULT_VARIABLE rc_top OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  file(REAL_PATH "${SRC}" src_real)
+  if(rc_top EQUAL 0)
+    file(REAL_PATH "${top}" top_real)
+  endif()
   execute_process(COMMAND ${GIT_EXECUTABLE} -C ${SRC} rev-parse HEAD
                   OUTPUT_VARIABLE head RESULT_VARIABLE rc OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-  if(rc EQUAL 0 AND head MATCHES "^[0-9a-f]+$")
+  if(rc_top EQUAL 0 AND top_real STREQUAL src_real AND rc EQUAL 0 AND head MATCHES "^[0-9a-f]+$")
     string(LENGTH "${head}" n)
     if(n EQUAL 40)
       set(commit "${head}")

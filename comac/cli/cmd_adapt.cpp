@@ -5,12 +5,12 @@
 #include <filesystem>
 
 #include "comac/cli/adapt_common.h"
-#include "comac/version.h"
 #include "comac/cli/table_plan.h"
 #include "comac/cli/args.h"
 #include "comac/methods/method.h"
 #include "comac/util/sha256.h"
 #include "comac/util/trace.h"
+#include "comac/version.h"
 #include "tensor/storage.h"
 #include "tensor/threads.h"
 

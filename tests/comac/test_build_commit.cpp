@@ -2,11 +2,12 @@
 // source tree the binary was built from, checked against git itself: a 40-digit commit of this
 // repository that is HEAD or an ancestor of it (commits made after the build are fine). It
 // used to be the HEAD of the directory a run started in: "unknown" from outside the tree, or
-// another repository's commit.
+// another repository's commit. Sources inside another repository name nothing ("unknown").
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include "comac/version.h"
@@ -31,10 +32,13 @@ TEST(BuildCommit, IsACommitOfTheSourceTreeTheBinaryWasBuiltFrom) {
   const std::string src = COMAC_TEST_SOURCE_DIR;
   const std::string git = "git -C '" + src + "' ";
   const auto [head, rc] = run(git + "rev-parse HEAD");
+  const auto [top, rc_top] = run(git + "rev-parse --show-toplevel");
   const std::string c = comac::build_commit();
-  if (rc != 0) {  // no git here, or a tree without its history: nothing to name
+  // No git here, a tree without its history, or sources inside another repository (whose HEAD
+  // is not theirs): nothing to name.
+  if (rc != 0 || rc_top != 0 || std::filesystem::weakly_canonical(top) != std::filesystem::weakly_canonical(src)) {
     EXPECT_EQ(c, "unknown");
-    GTEST_SKIP() << "the source tree is not a git repository here";
+    GTEST_SKIP() << "the source tree is not the top of a git repository here";
   }
   ASSERT_EQ(c.size(), 40u) << c;
   EXPECT_EQ(c.find_first_not_of("0123456789abcdef"), std::string::npos) << c;
