@@ -175,43 +175,6 @@ TEST(ComacMethod, StateRoundTripContinuesBitIdentically) {
   EXPECT_TRUE(test::bitwise_equal(a.queues(0).features(), b.queues(0).features()));
 }
 
-// At two threads the teacher forwards (3D side, 2D raw, each 2D view) run as jobs, one thread
-// each ("on"), or the first frames try both ways and keep the faster ("auto"); at one thread in
-// turn. Predictions (which, after the first frame, depend on every update before), losses and
-// pseudo-labels must be the same bits every way.
-TEST(ComacMethod, OneAndTwoThreadsGiveTheSameBits) {
-  models::SourceModel src = test::tiny_source(6);
-  struct Run {
-    int threads;
-    const char* teachers;
-  };
-  const Run runs_of[3] = {{1, "off"}, {2, "on"}, {2, "auto"}};
-  constexpr int kFrames = 6;  // "auto" tries in turn, as jobs, in turn, as jobs, then decides
-  std::vector<FrameResult> runs[3];
-  for (int r = 0; r < 3; ++r) {
-    set_num_threads(runs_of[r].threads);
-    ComacSettings s = small_settings();
-    ASSERT_GE(s.resize.size(), 2u);
-    s.teachers = parse_job_mode(runs_of[r].teachers, "test");
-    ComacMethod m(src, s, 11);
-    Rng rng(5);
-    for (int it = 0; it < kFrames; ++it) {
-      FrameResult fr = m.step(test::random_frame(rng));
-      ag::tape().reset();
-      runs[r].push_back(fr);
-    }
-  }
-  set_num_threads(1);
-  for (int r = 1; r < 3; ++r)
-    for (int it = 0; it < kFrames; ++it) {
-      const FrameResult &a = runs[0][it], &b = runs[r][it];
-      EXPECT_TRUE(test::bitwise_equal(a.prob2d, b.prob2d)) << runs_of[r].teachers << " frame " << it;
-      EXPECT_TRUE(test::bitwise_equal(a.prob3d, b.prob3d)) << runs_of[r].teachers << " frame " << it;
-      EXPECT_EQ(a.loss, b.loss) << runs_of[r].teachers << " frame " << it;
-      for (int64_t i = 0; i < a.pseudo_label.numel(); ++i) ASSERT_EQ(a.pseudo_label[i], b.pseudo_label[i]);
-    }
-}
-
 namespace {
 // Bitwise comparison of one network's parameters (and buffers) saved under two prefixes of
 // method states; returns the names that differ.
@@ -226,6 +189,64 @@ std::vector<std::string> differing(const ag::Module& net, const ag::Checkpoint& 
   return out;
 }
 }  // namespace
+
+// At two threads the teacher forwards (3D side, 2D raw, each 2D view) run as jobs, one thread
+// each ("on"), or the first frames try both ways and keep the faster ("auto"); at one thread in
+// turn. So do the student's two modalities after them (3D forward, queues, losses, backward,
+// Adam), whose queue updates share the generator (restores, and per-class draws with
+// gamma_per_class). Predictions (which, after the first frame, depend on every update before),
+// losses, pseudo-labels, queues and the final weights must be the same bits every way.
+TEST(ComacMethod, OneAndTwoThreadsGiveTheSameBits) {
+  models::SourceModel src = test::tiny_source(6);
+  struct Run {
+    int threads;
+    const char* teachers;
+    const char* students;
+  };
+  const Run runs_of[] = {{1, "off", "off"}, {2, "on", "on"}, {2, "auto", "auto"}, {2, "off", "on"}, {2, "on", "off"}};
+  constexpr int kRuns = 5, kFrames = 6;  // "auto" tries in turn, as jobs, in turn, as jobs, then decides
+  for (bool per_class : {false, true}) {
+    std::vector<FrameResult> runs[kRuns];
+    ag::Checkpoint state[kRuns];
+    for (int r = 0; r < kRuns; ++r) {
+      set_num_threads(runs_of[r].threads);
+      ComacSettings s = small_settings();
+      ASSERT_GE(s.resize.size(), 2u);
+      s.gamma_per_class = per_class;
+      s.teachers = parse_job_mode(runs_of[r].teachers, "test");
+      s.students = parse_job_mode(runs_of[r].students, "test");
+      ComacMethod m(src, s, 11);
+      Rng rng(5);
+      for (int it = 0; it < kFrames; ++it) {
+        FrameResult fr = m.step(test::random_frame(rng));
+        ag::tape().reset();
+        runs[r].push_back(fr);
+      }
+      EXPECT_GT(m.restores(), 0) << "no restore: the generator's turns are not exercised";
+      m.save_state(state[r]);
+    }
+    set_num_threads(1);
+    for (int r = 1; r < kRuns; ++r) {
+      const std::string how = std::string(runs_of[r].teachers) + "/" + runs_of[r].students +
+                              (per_class ? " gamma per class" : "");
+      for (int it = 0; it < kFrames; ++it) {
+        const FrameResult &a = runs[0][it], &b = runs[r][it];
+        EXPECT_TRUE(test::bitwise_equal(a.prob2d, b.prob2d)) << how << " frame " << it;
+        EXPECT_TRUE(test::bitwise_equal(a.prob3d, b.prob3d)) << how << " frame " << it;
+        EXPECT_EQ(a.loss, b.loss) << how << " frame " << it;
+        for (int64_t i = 0; i < a.pseudo_label.numel(); ++i) ASSERT_EQ(a.pseudo_label[i], b.pseudo_label[i]) << how;
+      }
+      for (const char* q : {"cmq2d.features", "cmq3d.features"})
+        EXPECT_TRUE(test::bitwise_equal(state[0].get(q), state[r].get(q))) << how << " " << q;
+      const std::pair<const char*, const ag::Module*> nets[] = {{"net2d", &*src.net2d}, {"net3d", &*src.net3d}};
+      for (const auto& [net, mod] : nets)
+        for (const char* who : {"student", "teacher"}) {
+          const std::string prefix = std::string(who) + "." + net;
+          EXPECT_TRUE(differing(*mod, state[0], prefix, state[r], prefix, false).empty()) << how << " " << prefix;
+        }
+    }
+  }
+}
 
 // A frame without a camera has no 2D loss: the 2D student must not move (no Adam momentum
 // step on zeroed gradients), while the 3D student still learns.

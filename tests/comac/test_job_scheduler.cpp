@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -65,4 +66,46 @@ TEST(JobScheduler, AnExceptionInAJobComesOutAfterTheOthersRan) {
   JobScheduler s(JobMode::On);
   StageTimer timer;
   EXPECT_THROW(s.run(2, [](int, StageTimer&) {}, timer, 3), Error);  // more pinned than jobs
+}
+
+// JobTurns: a later job that reaches its turn first waits for the earlier one's part (here the
+// earlier one sleeps before it; without the wait, job 1 would append first), in both modes.
+TEST(JobTurns, ALaterJobWaitsForTheEarlierOnesPart) {
+  set_num_threads(2);
+  for (JobMode mode : {JobMode::Off, JobMode::On}) {
+    JobScheduler s(mode);
+    JobTurns turns;
+    std::vector<int> order;
+    StageTimer timer;
+    s.run(
+        2,
+        [&](int j, StageTimer&) {
+          JobTurns::Pass pass{turns, j};
+          if (j == 0) std::this_thread::sleep_for(std::chrono::milliseconds(30));
+          turns.wait(j);
+          order.push_back(j);
+        },
+        timer, /*pinned=*/1);
+    EXPECT_EQ(order, (std::vector<int>{0, 1})) << job_mode_name(mode);
+  }
+}
+
+// A job that throws before its part still passes its turn: the next job is not left waiting.
+TEST(JobTurns, AJobThatThrowsPassesItsTurn) {
+  set_num_threads(2);
+  JobScheduler s(JobMode::On);
+  JobTurns turns;
+  std::atomic<bool> second_ran{false};
+  StageTimer timer;
+  EXPECT_THROW(s.run(
+                   2,
+                   [&](int j, StageTimer&) {
+                     JobTurns::Pass pass{turns, j};
+                     if (j == 0) throw Error("job 0 failed");
+                     turns.wait(j);
+                     second_ran = true;
+                   },
+                   timer, 1),
+               Error);
+  EXPECT_TRUE(second_ran);
 }

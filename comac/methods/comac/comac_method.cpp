@@ -38,7 +38,7 @@ Tensor prediction(const Tensor& logits, bool use_logits) {
 
 ComacMethod::ComacMethod(const models::SourceModel& source, const ComacSettings& settings, uint64_t seed)
     : s_(settings), ts_(source, parse_param_group(settings.params, "comac"), settings.lr),
-      views_{settings.resize, settings.rotate}, jobs_(settings.teachers), rng_(seed),
+      views_{settings.resize, settings.rotate}, jobs_(settings.teachers), students_(settings.students), rng_(seed),
       K_(source.preset.net2d.classes) {
   COMAC_CHECK(source.stats2d.defined() && source.stats3d.defined(),
               "comac: the source checkpoint has no source statistics (eq. 1); re-run comac pretrain");
@@ -292,6 +292,69 @@ void ComacMethod::teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so
   t[k2D] = teacher_out(k2D, f);
 }
 
+// Steps 5-6 of modality m, in its lane: (3D) the student's forward on the raw cloud, on the
+// voxels and maps of the teacher's; the confident features into the queues (eq. 11-13); the
+// losses (eq. 14-16); the backward on this thread's tape. The lanes share the generator and
+// the result, so their queue updates take turns (2D, then 3D): the order in turn, the same
+// draws side by side.
+void ComacMethod::student_lane(int m, StudentLanes& a, StageTimer& timer) {
+  JobTurns::Pass pass{a.turns, m};  // however the lane ends (an exception, no camera)
+  const int64_t n = a.f->num_points();
+  if (m == k3D) {
+    StageTimer::Scope sc(timer, "student forward");
+    a.so->out[k3D] = ts_.student.model.net3d->forward_on_frame_of(*ts_.teacher.net3d, a.f->points);
+    a.so->present[k3D] = true;
+  }
+  if (!a.t[m].present) return;
+  const ag::Var& logits = a.so->logits(m);
+  ag::Var ce = ag::cross_entropy(logits, *a.y);
+  // eq. 11: per class, the confident points of the student's raw prediction.
+  IntTensor idx = IntTensor::empty({K_, s_.n_enq}), counts = IntTensor::empty({K_});
+  ag::Var anchors;
+  IntTensor cls, flat;
+  {
+    StageTimer::Scope sc(timer, "queues");
+    Tensor probs = ag::softmax_probabilities(logits.value());
+    kernels::confident_select(idx.data(), counts.data(), probs.data(), n, K_,
+                              {.tau = static_cast<float>(s_.tau_cf), .n_enq = s_.n_enq,
+                               .require_argmax = s_.require_argmax});
+    int64_t total = 0;
+    for (int64_t k = 0; k < K_; ++k) total += counts[k];
+    flat = IntTensor::empty({total});
+    cls = IntTensor::empty({total});
+    int64_t row = 0;
+    for (int64_t k = 0; k < K_; ++k)
+      for (int32_t j = 0; j < counts[k]; ++j) {
+        flat[row] = idx[k * s_.n_enq + j];
+        cls[row++] = static_cast<int32_t>(k);
+      }
+    anchors = ag::gather_rows(ag::l2_normalize(a.so->out[m].features), flat);
+  }
+  a.turns.wait(m);
+  {
+    StageTimer::Scope sc(timer, "queues");
+    if (diagnostics_) {  // the confident points, labelled with the class they are enqueued as
+      IntTensor conf = IntTensor::full({n}, data::kIgnore);
+      for (int64_t i = 0; i < flat.numel(); ++i) conf[flat[i]] = cls[i];
+      a.r->analysis_labels.emplace_back(m == k2D ? "confident_2d" : "confident_3d", conf);
+    }
+    if (!s_.no_update) {
+      bool restore = a.restore;
+      if (s_.gamma_per_class) restore = !s_.no_restore && rng_.uniform() <= s_.p_rs;
+      update_queues(m, anchors.value(), counts, restore);
+    }
+  }
+  a.turns.pass(m);  // the 3D lane's queue update may go
+  ag::Var lm = ce;
+  if (s_.lambda_cts != 0.0 && anchors.size(0) > 0) {
+    StageTimer::Scope sc(timer, "contrastive");
+    ag::Var cts = ag::class_contrastive(anchors, cls, mod_[m].queues.features(), K_, s_.contrastive);
+    lm = ag::add_scaled(ce, cts, static_cast<float>(s_.lambda_cts));
+  }
+  a.loss[m] = lm;
+  ts_.student.opt.backward(m, lm, timer);
+}
+
 FrameResult ComacMethod::step(const data::Frame& f) {
   frames_++;
   if (f.num_points() == 0) return empty_result(K_);  // nothing in view: nothing to predict or learn
@@ -308,63 +371,20 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   r.pseudo_label = y;
   score(t, pxm, r);  // the scored prediction, made before the update (the student's below)
 
-  // Step 5: student on the raw input; CMQ update; losses.
-  {
-    StageTimer::Scope sc(timer_, "student forward");
-    so.out[k3D] = ts_.student.model.net3d->forward_on_frame_of(*ts_.teacher.net3d, f.points);
-    so.present[k3D] = true;
-  }
+  // Steps 5-6 per modality (student_lane): the 2D lane on this thread (its tape holds the
+  // student's 2D forward), the 3D lane beside it or after it.
+  StudentLanes lanes{&f, t, &so, &y, &r, {}, {}};
+  // One restoring flag gamma_t per step (1.11.8); per class is an option (drawn in the lanes).
+  lanes.restore = !s_.no_restore && rng_.uniform() <= s_.p_rs;
+  students_.run(
+      2, [this, &lanes](int m, StageTimer& timer) { student_lane(m, lanes, timer); }, timer_, /*pinned=*/1);
   if (s_.predict == ComacPredict::Student) set_probabilities(r, so);
-  // One restoring flag gamma_t per step (1.11.8); per class is an option (then drawn below).
-  const bool restore_step = !s_.no_restore && rng_.uniform() <= s_.p_rs;
-  ag::Var loss[2];  // per modality: a modality without input has none and does not step
-  for (int m = 0; m < 2; ++m) {
-    if (!t[m].present) continue;
-    ag::Var ce = ag::cross_entropy(so.logits(m), y);
-    // eq. 11: per class, the confident points of the student's raw prediction.
-    Tensor probs;
-    IntTensor idx = IntTensor::empty({K_, s_.n_enq}), counts = IntTensor::empty({K_});
-    ag::Var anchors;
-    IntTensor cls;
-    {
-      StageTimer::Scope sc(timer_, "queues");
-      probs = ag::softmax_probabilities(so.logits(m).value());
-      kernels::confident_select(idx.data(), counts.data(), probs.data(), n, K_,
-                                {.tau = static_cast<float>(s_.tau_cf), .n_enq = s_.n_enq,
-                                 .require_argmax = s_.require_argmax});
-      int64_t total = 0;
-      for (int64_t k = 0; k < K_; ++k) total += counts[k];
-      IntTensor flat = IntTensor::empty({total});
-      cls = IntTensor::empty({total});
-      int64_t row = 0;
-      for (int64_t k = 0; k < K_; ++k)
-        for (int32_t j = 0; j < counts[k]; ++j) {
-          flat[row] = idx[k * s_.n_enq + j];
-          cls[row++] = static_cast<int32_t>(k);
-        }
-      anchors = ag::gather_rows(ag::l2_normalize(so.out[m].features), flat);
-      if (diagnostics_) {  // the confident points, labelled with the class they are enqueued as
-        IntTensor conf = IntTensor::full({n}, data::kIgnore);
-        for (int64_t i = 0; i < flat.numel(); ++i) conf[flat[i]] = cls[i];
-        r.analysis_labels.emplace_back(m == k2D ? "confident_2d" : "confident_3d", conf);
-      }
-      if (!s_.no_update) {
-        bool restore = restore_step;
-        if (s_.gamma_per_class) restore = !s_.no_restore && rng_.uniform() <= s_.p_rs;
-        update_queues(m, anchors.value(), counts, restore);
-      }
-    }
-    ag::Var lm = ce;
-    if (s_.lambda_cts != 0.0 && anchors.size(0) > 0) {
-      StageTimer::Scope sc(timer_, "contrastive");
-      ag::Var cts = ag::class_contrastive(anchors, cls, mod_[m].queues.features(), K_, s_.contrastive);
-      lm = ag::add_scaled(ce, cts, static_cast<float>(s_.lambda_cts));
-    }
-    loss[m] = lm;
-  }
   if (diagnostics_) add_diagnostics(t, y, r);
   // Step 6: one Adam step per modality that had a loss, teacher EMA (eq. 17).
-  ts_.student.opt.update(loss, r, skipped_, timer_);
+  ModalOptimizer& opt = ts_.student.opt;
+  if (opt.ready_to_step(lanes.loss, r, skipped_))
+    for (int m = 0; m < 2; ++m)
+      if (lanes.loss[m].defined()) opt.step(m, timer_);
   ts_.ema_then_restore(static_cast<float>(s_.lambda_s), timer_);
   // Part of the 3D stages above, shown apart: the 3D kernel maps of the raw cloud, each rotated
   // view and the student's forward.

@@ -78,6 +78,18 @@ class ComacMethod : public Method {
   // (so null: the teachers alone, for predict()). Stages go to `timer`.
   void teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so, StageTimer& timer);
   Tensor fuse(const TeacherOut* t, int64_t n, StageTimer& timer);  // xMPF, eq. 8-10
+  // What the student lanes of a frame share (step 5-6).
+  struct StudentLanes {
+    const data::Frame* f;
+    const TeacherOut* t;
+    ModalOutputs* so;
+    const IntTensor* y;  // the pseudo-label (xMPF)
+    FrameResult* r;
+    ag::Var loss[2];
+    JobTurns turns;         // the queue updates: 2D, then 3D
+    bool restore = false;   // gamma_t
+  };
+  void student_lane(int m, StudentLanes& a, StageTimer& timer);
   void score(const TeacherOut* t, const Tensor& pxm, FrameResult& r) const;
   void impa(int m, TeacherOut& t, const Tensor& z, const Tensor& z_aug);
   void update_queues(int m, const Tensor& anchors, const IntTensor& counts, bool restore);
@@ -91,6 +103,7 @@ class ComacMethod : public Method {
   Forwards fw_[2];
   std::vector<int> order2d_;  // the 2D jobs' views (-1: raw), longest first
   JobScheduler jobs_;
+  JobScheduler students_;  // the student lanes
   // predict()'s stages: kept out of timer_, whose totals a run divides by its adapted frames
   // (an E-Test pass or a C API predict is no part of a step's cost).
   StageTimer predict_timer_;

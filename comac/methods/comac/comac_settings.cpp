@@ -75,6 +75,10 @@ const settings::Schema<ComacSettings>& ComacSettings::schema() {
         .choice<JobMode>("teachers", COMAC_FIELD(teachers),
                          {{"auto", JobMode::Auto}, {"on", JobMode::On}, {"off", JobMode::Off}},
                          "teacher forwards side by side on the threads, in turn, or chosen by timing (same bits)")
+        .choice<JobMode>("students", COMAC_FIELD(students),
+                         {{"auto", JobMode::Auto}, {"on", JobMode::On}, {"off", JobMode::Off}},
+                         "the student's 2D and 3D steps (forward, losses, backward, Adam) side by side, in turn, "
+                         "or chosen by timing (same bits)")
         .boolean("raw_only", COMAC_FIELD(raw_only), "ablation: iMPA takes the raw prediction only")
         .boolean("aug_only", COMAC_FIELD(aug_only), "ablation: iMPA takes the views' mean only")
         .boolean("no_impa", COMAC_FIELD(no_impa), "ablation: a plain average instead of iMPA")

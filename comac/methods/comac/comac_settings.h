@@ -53,6 +53,9 @@ struct ComacSettings {
   // over the threads, one thread each (on), in turn over every thread (off), or chosen from
   // the first frames' timings (auto). The same bits either way.
   JobMode teachers = JobMode::Auto;  // "auto" | "on" | "off"
+  // The student's two modalities after the teachers (3D forward, queues, losses, backward,
+  // Adam step) as two jobs, one thread each, in the same three ways. The same bits either way.
+  JobMode students = JobMode::Auto;
   // Ablations (Fig. 3, Table 3)
   bool raw_only = false, aug_only = false, no_impa = false, no_xmpf = false, no_update = false, no_restore = false;
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 
 #include "tensor/error.h"
 #include "tensor/threads.h"
@@ -59,6 +60,15 @@ void JobScheduler::run(int jobs, const Job& job, StageTimer& timer, int pinned) 
   } else if (mode_ == JobMode::On) {
     pooled_ = pooled;
   }
+}
+
+void JobTurns::wait(int j) const {
+  while (next_.load(std::memory_order_acquire) < j) std::this_thread::yield();
+}
+
+void JobTurns::pass(int j) {
+  int expected = j;  // only job j's own first pass moves the turn on
+  next_.compare_exchange_strong(expected, j + 1, std::memory_order_acq_rel);
 }
 
 }  // namespace comac::methods

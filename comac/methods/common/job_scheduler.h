@@ -6,6 +6,7 @@
 // in turn, jobs, in turn, jobs (the first two warm up), then the faster of the last two.
 // The bits are the same either way: no kernel's result depends on its thread count.
 #pragma once
+#include <atomic>
 #include <exception>
 #include <functional>
 #include <string>
@@ -42,6 +43,26 @@ class JobScheduler {
   int trial_frames_ = 0;
   double trial_ms_[2] = {0, 0};  // the timed trial: in turn, side by side
   bool pooled_ = false;
+};
+
+// One part of each of a run's jobs that must happen in job order (the draws of a shared
+// generator, appends to a shared result), whether the jobs run in turn or side by side:
+// job j waits for its turn, does the part, passes the turn on. In turn the waits are already
+// over (job j runs after j - 1 ended); side by side the earlier job is running, so a wait ends.
+// A job must pass its turn on every path (an exception too: Pass's destructor does).
+class JobTurns {
+ public:
+  void wait(int j) const;  // until jobs [0, j) passed
+  void pass(int j);        // job j's turn is over (idempotent)
+  // Passes job j's turn when it goes out of scope, if the job has not yet.
+  struct Pass {
+    JobTurns& turns;
+    int j;
+    ~Pass() { turns.pass(j); }
+  };
+
+ private:
+  std::atomic<int> next_{0};
 };
 
 }  // namespace comac::methods

@@ -61,6 +61,46 @@ void ModalOptimizer::update(const ag::Var loss[2], FrameResult& r, int64_t& skip
   r.updated = true;
 }
 
+void ModalOptimizer::backward(int m, const ag::Var& loss, StageTimer& timer) {
+  lane_finite_[m] = false;
+  if (!loss.defined()) return;
+  StageTimer::Scope sc(timer, "backward");
+  if (!std::isfinite(loss.value()[0])) return ag::tape().reset();  // ready_to_step skips
+  opt_[m]->zero_grad();
+  if (loss.requires_grad()) ag::tape().backward(loss);
+  ag::tape().reset();
+  lane_finite_[m] = opt_[m]->gradients_finite();  // here, while the gradients are in cache
+}
+
+bool ModalOptimizer::ready_to_step(const ag::Var loss[2], FrameResult& r, int64_t& skipped) {
+  // r.loss as update() sums it: in float, in modality order.
+  bool any = false;
+  float total = 0.0f;
+  for (int m = 0; m < 2; ++m)
+    if (loss[m].defined()) {
+      total = any ? total + loss[m].value()[0] : loss[m].value()[0];
+      any = true;
+    }
+  if (!any) return false;  // nothing to learn from this frame
+  r.loss = total;
+  bool ok = std::isfinite(r.loss);
+  for (int m = 0; m < 2; ++m)
+    if (loss[m].defined() && !lane_finite_[m]) ok = false;
+  if (!ok) {
+    r.skipped = true;
+    skipped++;
+    return false;
+  }
+  r.updated = true;
+  return true;
+}
+
+void ModalOptimizer::step(int m, StageTimer& timer) {
+  StageTimer::Scope sc(timer, "optimizer");
+  if (clip_ > 0) opt_[m]->clip_grad_norm(clip_);
+  opt_[m]->step();
+}
+
 void ModalOptimizer::save(ag::Checkpoint& ck, const std::string& prefix) const {
   ck.put_optimizer(prefix + ".adam2d", *opt_[0]);
   ck.put_optimizer(prefix + ".adam3d", *opt_[1]);

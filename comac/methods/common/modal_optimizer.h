@@ -25,6 +25,17 @@ class ModalOptimizer {
   // r.updated / r.skipped and counts a skipped update in `skipped`.
   void update(const ag::Var loss[2], FrameResult& r, int64_t& skipped, StageTimer& timer, const GradHook& hook = {});
 
+  // The same update split by modality, for lanes that run side by side (CoMAC's student
+  // jobs): each modality's graph is on the tape of the thread that recorded it, so each lane
+  // runs its own backward there; then, after every lane, one guard and the steps. The same
+  // bits as update() (without a hook). backward(m) touches modality m's state only.
+  void backward(int m, const ag::Var& loss, StageTimer& timer);
+  // After every lane's backward: fills r.loss, and false (the update skipped: r.skipped,
+  // `skipped` counted) when the summed loss or a stepping modality's gradient is not finite.
+  bool ready_to_step(const ag::Var loss[2], FrameResult& r, int64_t& skipped);
+  // Modality m's clipped Adam step, after ready_to_step; touches modality m's state only.
+  void step(int m, StageTimer& timer);
+
   // > 0: each modality's gradient is scaled to at most this L2 norm before its step (each
   // network on its own; CoMAC's clip_grad_norm). 0: off.
   void set_clip_grad_norm(double max_norm);
@@ -39,6 +50,7 @@ class ModalOptimizer {
   ag::AdamOptions options_;
   double clip_ = 0.0;
   std::unique_ptr<ag::Adam> opt_[2];
+  bool lane_finite_[2] = {false, false};  // backward(m)'s gradient check
 };
 
 }  // namespace comac::methods
