@@ -1,5 +1,6 @@
 #include "autograd/ops/conv.h"
 
+#include "autograd/deferred_grads.h"
 #include "autograd/tape.h"
 #include "kernels/conv2d.h"
 #include "kernels/conv_common.h"
@@ -38,10 +39,14 @@ Var conv2d(const Var& x, const Var& w, const Var& b, int64_t stride, int64_t pad
     if (x.requires_grad())
       k::conv2d_backward_input({.x = x.grad_buffer().data()}, out->grad.data(), w.value().data(), in, s);
     float* db = b.requires_grad() ? b.grad_buffer().data() : nullptr;
-    if (w.requires_grad())
-      k::conv2d_backward_weight(w.grad_buffer().data(), db, out->grad.data(), in, s);
-    else if (db)  // frozen weight, trainable bias
+    if (w.requires_grad()) {
+      float* dw = w.grad_buffer().data();
+      weight_grad(dw, [x, dw, db, dy = out->grad, s] {
+        k::conv2d_backward_weight(dw, db, dy.data(), {.x = x.value().data()}, s);
+      });
+    } else if (db) {  // frozen weight, trainable bias
       k::add_channel_sums(db, out->grad.data(), s.N, s.Co, s.Ho() * s.Wo());
+    }
   });
 }
 
@@ -69,10 +74,14 @@ Var conv2d_concat(const Var& a, const Var& b, const Var& w, const Var& bias, int
                                                    .head = a.requires_grad() ? a.grad_buffer().data() : nullptr},
                                                   out->grad.data(), w.value().data(), in, s);
                        float* db = bias.requires_grad() ? bias.grad_buffer().data() : nullptr;
-                       if (w.requires_grad())
-                         k::conv2d_backward_weight(w.grad_buffer().data(), db, out->grad.data(), in, s);
-                       else if (db)
+                       if (w.requires_grad()) {
+                         float* dw = w.grad_buffer().data();
+                         weight_grad(dw, [a, b, dw, db, dy = out->grad, in, s] {
+                           k::conv2d_backward_weight(dw, db, dy.data(), in, s);
+                         });
+                       } else if (db) {
                          k::add_channel_sums(db, out->grad.data(), s.N, s.Co, s.Ho() * s.Wo());
+                       }
                      });
 }
 
@@ -91,10 +100,14 @@ Var conv_transpose2d(const Var& x, const Var& w, const Var& b) {
     if (x.requires_grad())
       k::conv_transpose2d_backward_input(x.grad_buffer().data(), out->grad.data(), w.value().data(), s);
     float* db = b.requires_grad() ? b.grad_buffer().data() : nullptr;
-    if (w.requires_grad())
-      k::conv_transpose2d_backward_weight(w.grad_buffer().data(), db, out->grad.data(), x.value().data(), s);
-    else if (db)
+    if (w.requires_grad()) {
+      float* dw = w.grad_buffer().data();
+      weight_grad(dw, [x, dw, db, dy = out->grad, s] {
+        k::conv_transpose2d_backward_weight(dw, db, dy.data(), x.value().data(), s);
+      });
+    } else if (db) {
       k::add_channel_sums(db, out->grad.data(), s.N, s.Co, s.Ho() * s.Wo());
+    }
   });
 }
 

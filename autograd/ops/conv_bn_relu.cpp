@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "autograd/ops/norm_stats.h"
+#include "autograd/deferred_grads.h"
 #include "autograd/tape.h"
 #include "kernels/bn_relu.h"
 #include "kernels/conv2d.h"
@@ -77,9 +78,13 @@ Var conv_of_bn_input(const char* name, const Var& skip, const Var& x, const Var&
       [skip, x, gamma, beta, w, bias, bi, s, px, in](Node* out) {
         const float* dy = out->grad.data();
         float* db = grad_or_null(bias);
-        if (w.requires_grad())
-          k::conv2d_backward_weight(w.grad_buffer().data(), db, dy, in, s);
-        else if (db && in.pixels)  // frozen weight, trainable bias
+        if (w.requires_grad()) {
+          float* dw = w.grad_buffer().data();
+          // the task owns what `in` points into: skip, x, the pre-op's scale and shift, px
+          weight_grad(dw, [skip, x, bi, px, in, s, dw, db, g = out->grad] {
+            k::conv2d_backward_weight(dw, db, g.data(), in, s);
+          });
+        } else if (db && in.pixels)  // frozen weight, trainable bias
           for (int64_t m = 0; m < px.size(0); ++m)
             for (int64_t co = 0; co < s.Co; ++co) db[co] += dy[m * s.Co + co];
         else if (db)

@@ -299,6 +299,12 @@ void ComacMethod::teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so
 // draws side by side.
 void ComacMethod::student_lane(int m, StudentLanes& a, StageTimer& timer) {
   JobTurns::Pass pass{a.turns, m};  // however the lane ends (an exception, no camera)
+  struct ReleaseHelper {  // the 2D lane lets the 3D lane's help() end on every path
+    ag::DeferredGrads* d;
+    ~ReleaseHelper() {
+      if (d) d->abandon();  // a no-op once the backward finished
+    }
+  } release{m == k2D ? &deferred_ : nullptr};
   const int64_t n = a.f->num_points();
   if (m == k3D) {
     StageTimer::Scope sc(timer, "student forward");
@@ -352,7 +358,13 @@ void ComacMethod::student_lane(int m, StudentLanes& a, StageTimer& timer) {
     lm = ag::add_scaled(ce, cts, static_cast<float>(s_.lambda_cts));
   }
   a.loss[m] = lm;
-  ts_.student.opt.backward(m, lm, timer);
+  // The 2D backward is the longer: its convs' weight gradients go to deferred_, which the 3D
+  // lane, once its own backward is done, helps compute (in turn: the 2D lane computes them all).
+  ts_.student.opt.backward(m, lm, timer, m == k2D ? &deferred_ : nullptr);
+  if (m == k3D) {
+    StageTimer::Scope sc(timer, "backward");
+    deferred_.help();
+  }
 }
 
 FrameResult ComacMethod::step(const data::Frame& f) {
@@ -376,6 +388,7 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   StudentLanes lanes{&f, t, &so, &y, &r, {}, {}};
   // One restoring flag gamma_t per step (1.11.8); per class is an option (drawn in the lanes).
   lanes.restore = !s_.no_restore && rng_.uniform() <= s_.p_rs;
+  deferred_.reset();
   students_.run(
       2, [this, &lanes](int m, StageTimer& timer) { student_lane(m, lanes, timer); }, timer_, /*pinned=*/1);
   if (s_.predict == ComacPredict::Student) set_probabilities(r, so);

@@ -11,6 +11,7 @@
 
 #include "comac/methods/comac/comac_settings.h"
 #include "comac/methods/comac/queue_provenance.h"
+#include "autograd/deferred_grads.h"
 #include "comac/methods/common/adapted_model.h"
 #include "comac/methods/common/job_scheduler.h"
 #include "comac/methods/common/view_teacher.h"
@@ -104,6 +105,7 @@ class ComacMethod : public Method {
   std::vector<int> order2d_;  // the 2D jobs' views (-1: raw), longest first
   JobScheduler jobs_;
   JobScheduler students_;  // the student lanes
+  ag::DeferredGrads deferred_;  // the 2D lane's conv weight gradients, shared with the 3D lane
   // predict()'s stages: kept out of timer_, whose totals a run divides by its adapted frames
   // (an E-Test pass or a C API predict is no part of a step's cost).
   StageTimer predict_timer_;

@@ -61,13 +61,23 @@ void ModalOptimizer::update(const ag::Var loss[2], FrameResult& r, int64_t& skip
   r.updated = true;
 }
 
-void ModalOptimizer::backward(int m, const ag::Var& loss, StageTimer& timer) {
+void ModalOptimizer::backward(int m, const ag::Var& loss, StageTimer& timer, ag::DeferredGrads* offload) {
   lane_finite_[m] = false;
+  struct Release {  // the helpers go however this ends (no-op after finish)
+    ag::DeferredGrads* d;
+    ~Release() {
+      if (d) d->abandon();
+    }
+  } release{offload};
   if (!loss.defined()) return;
   StageTimer::Scope sc(timer, "backward");
   if (!std::isfinite(loss.value()[0])) return ag::tape().reset();  // ready_to_step skips
   opt_[m]->zero_grad();
-  if (loss.requires_grad()) ag::tape().backward(loss);
+  if (loss.requires_grad()) {
+    ag::ScopedDeferredGrads scope(offload);
+    ag::tape().backward(loss);
+  }
+  if (offload) offload->finish();
   ag::tape().reset();
   lane_finite_[m] = opt_[m]->gradients_finite();  // here, while the gradients are in cache
 }

@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "autograd/deferred_grads.h"
 #include "autograd/optim/optimizer.h"
 #include "comac/methods/method.h"
 #include "comac/util/stage_timer.h"
@@ -29,7 +30,8 @@ class ModalOptimizer {
   // jobs): each modality's graph is on the tape of the thread that recorded it, so each lane
   // runs its own backward there; then, after every lane, one guard and the steps. The same
   // bits as update() (without a hook). backward(m) touches modality m's state only.
-  void backward(int m, const ag::Var& loss, StageTimer& timer);
+  // With `offload`, the convs' weight gradients go to it for helpers to share (finished here).
+  void backward(int m, const ag::Var& loss, StageTimer& timer, ag::DeferredGrads* offload = nullptr);
   // After every lane's backward: fills r.loss, and false (the update skipped: r.skipped,
   // `skipped` counted) when the summed loss or a stepping modality's gradient is not finite.
   bool ready_to_step(const ag::Var loss[2], FrameResult& r, int64_t& skipped);
