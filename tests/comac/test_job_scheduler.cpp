@@ -109,3 +109,31 @@ TEST(JobTurns, AJobThatThrowsPassesItsTurn) {
                Error);
   EXPECT_TRUE(second_ran);
 }
+
+// run_like_last runs its jobs as the last run() did: side by side after an "on" run (on two
+// threads), in turn after an "off" one; every job once either way.
+TEST(JobScheduler, RunLikeLastFollowsTheLastRun) {
+  set_num_threads(2);
+  for (JobMode mode : {JobMode::Off, JobMode::On}) {
+    JobScheduler s(mode);
+    StageTimer timer;
+    s.run(2, [](int, StageTimer&) {}, timer);
+    std::atomic<int> ran{0};
+    std::thread::id threads[2];
+    s.run_like_last(
+        2,
+        [&](int j, StageTimer&) {
+          threads[j] = std::this_thread::get_id();
+          // side by side, job 0 waits (bounded) for job 1 to start on the other thread
+          ran++;
+          for (int i = 0; i < 2000 && ran.load() < 2 && mode == JobMode::On; ++i)
+            std::this_thread::sleep_for(std::chrono::microseconds(500));
+        },
+        timer);
+    EXPECT_EQ(ran.load(), 2);
+    if (mode == JobMode::On)
+      EXPECT_NE(threads[0], threads[1]) << "side by side: two threads";
+    else
+      EXPECT_EQ(threads[0], threads[1]) << "in turn: the calling thread";
+  }
+}

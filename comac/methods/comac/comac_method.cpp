@@ -394,10 +394,14 @@ FrameResult ComacMethod::step(const data::Frame& f) {
   if (s_.predict == ComacPredict::Student) set_probabilities(r, so);
   if (diagnostics_) add_diagnostics(t, y, r);
   // Step 6: one Adam step per modality that had a loss, teacher EMA (eq. 17).
+  // The two steps touch their own modality only: side by side as the lanes ran.
   ModalOptimizer& opt = ts_.student.opt;
   if (opt.ready_to_step(lanes.loss, r, skipped_))
-    for (int m = 0; m < 2; ++m)
-      if (lanes.loss[m].defined()) opt.step(m, timer_);
+    students_.run_like_last(
+        2, [&opt, &lanes](int m, StageTimer& timer) {
+          if (lanes.loss[m].defined()) opt.step(m, timer);
+        },
+        timer_);
   ts_.ema_then_restore(static_cast<float>(s_.lambda_s), timer_);
   // Part of the 3D stages above, shown apart: the 3D kernel maps of the raw cloud, each rotated
   // view and the student's forward.

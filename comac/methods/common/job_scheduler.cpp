@@ -27,6 +27,24 @@ void JobScheduler::run(int jobs, const Job& job, StageTimer& timer, int pinned) 
   const bool trial = threads >= 2 && mode_ == JobMode::Auto && trial_frames_ < 4;
   if (threads >= 2 && mode_ == JobMode::Auto) pooled = trial ? (trial_frames_ % 2 == 1) : pooled_;
   const auto t0 = std::chrono::steady_clock::now();
+  run_as(pooled, jobs, job, timer, pinned);
+  if (trial) {
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (trial_frames_ >= 2) trial_ms_[trial_frames_ % 2] = ms;  // frames 0, 1 warm up
+    if (++trial_frames_ == 4) pooled_ = trial_ms_[1] < trial_ms_[0];
+  } else if (mode_ == JobMode::On) {
+    pooled_ = pooled;
+  }
+}
+
+void JobScheduler::run_like_last(int jobs, const Job& job, StageTimer& timer, int pinned) {
+  COMAC_CHECK(pinned >= 0 && pinned <= jobs, "JobScheduler::run_like_last: ", pinned, " pinned jobs of ", jobs);
+  run_as(last_pooled_ && std::min({num_threads(), jobs, kMaxThreads}) >= 2, jobs, job, timer, pinned);
+}
+
+void JobScheduler::run_as(bool pooled, int jobs, const Job& job, StageTimer& timer, int pinned) {
+  const int threads = std::min({num_threads(), jobs, kMaxThreads});
+  last_pooled_ = pooled;
   if (!pooled) {
     for (int j = 0; j < jobs; ++j) job(j, timer);
   } else {
@@ -52,13 +70,6 @@ void JobScheduler::run(int jobs, const Job& job, StageTimer& timer, int pinned) 
     }
     for (const std::exception_ptr& e : errors_)
       if (e) std::rethrow_exception(e);
-  }
-  if (trial) {
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (trial_frames_ >= 2) trial_ms_[trial_frames_ % 2] = ms;  // frames 0, 1 warm up
-    if (++trial_frames_ == 4) pooled_ = trial_ms_[1] < trial_ms_[0];
-  } else if (mode_ == JobMode::On) {
-    pooled_ = pooled;
   }
 }
 

@@ -34,6 +34,10 @@ class JobScheduler {
   using Job = std::function<void(int j, StageTimer& timer)>;
   void run(int jobs, const Job& job, StageTimer& timer, int pinned = 0);
 
+  // A second part of the same frame's work: jobs as the last run() ran them (in turn or side
+  // by side), untimed, so auto's trial still times one run a frame.
+  void run_like_last(int jobs, const Job& job, StageTimer& timer, int pinned = 0);
+
   bool side_by_side() const { return pooled_; }  // what auto settled on (after its trial)
 
  private:
@@ -43,6 +47,8 @@ class JobScheduler {
   int trial_frames_ = 0;
   double trial_ms_[2] = {0, 0};  // the timed trial: in turn, side by side
   bool pooled_ = false;
+  bool last_pooled_ = false;  // how the last run() ran
+  void run_as(bool pooled, int jobs, const Job& job, StageTimer& timer, int pinned);
 };
 
 // One part of each of a run's jobs that must happen in job order (the draws of a shared
