@@ -5,7 +5,6 @@
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -195,11 +194,7 @@ void Checkpoint::save(const std::string& path) const {
 }
 
 Checkpoint Checkpoint::load(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  COMAC_CHECK(f, "checkpoint ", path, ": cannot open (", std::strerror(errno), ")");
-  std::string b((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  COMAC_CHECK(!f.bad(), "checkpoint ", path, ": read failed");
-  return parse(b, path);
+  return parse(read_file(path, "checkpoint"), path);
 }
 
 Checkpoint Checkpoint::parse(const std::string& b, const std::string& path) {

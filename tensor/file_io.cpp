@@ -1,6 +1,7 @@
 #include "tensor/file_io.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -43,6 +44,30 @@ void write_file_atomic(const std::string& path, const std::string& bytes) {
     ::fsync(dfd);
     ::close(dfd);
   }
+}
+
+std::string read_file(const std::string& path, const std::string& what) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  COMAC_CHECK(fd >= 0, what, " ", path, ": cannot open (", std::strerror(errno), ")");
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  COMAC_CHECK(::fstat(fd, &st) == 0, what, " ", path, ": cannot stat (", std::strerror(errno), ")");
+  COMAC_CHECK(!S_ISDIR(st.st_mode), what, " ", path, ": is a folder, not a file");
+  COMAC_CHECK(S_ISREG(st.st_mode), what, " ", path, ": not a regular file");
+  std::string bytes(static_cast<size_t>(st.st_size), '\0');
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t r = ::read(fd, bytes.data() + done, bytes.size() - done);
+    if (r < 0 && errno == EINTR) continue;
+    COMAC_CHECK(r >= 0, what, " ", path, ": read failed (", std::strerror(errno), ")");
+    if (r == 0) break;  // shorter than it was when stat'ed: keep what was read
+    done += static_cast<size_t>(r);
+  }
+  bytes.resize(done);
+  return bytes;
 }
 
 }  // namespace comac

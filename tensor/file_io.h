@@ -9,4 +9,8 @@ namespace comac {
 // folder. The old file stays intact until the new one is complete.
 void write_file_atomic(const std::string& path, const std::string& bytes);
 
+// The whole of the regular file at `path`. A missing or unreadable file, a folder or a failed
+// read is a comac::Error that names `what` (e.g. "checkpoint") and the path.
+std::string read_file(const std::string& path, const std::string& what);
+
 }  // namespace comac

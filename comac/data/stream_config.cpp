@@ -4,11 +4,11 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <map>
 #include <sstream>
 
 #include "tensor/error.h"
+#include "tensor/file_io.h"
 
 namespace comac::data {
 
@@ -147,11 +147,7 @@ StreamConfig parse_stream_config(const std::string& text, const std::string& ori
 }
 
 StreamConfig load_stream_config(const std::string& path) {
-  std::ifstream in(path);
-  COMAC_CHECK(in, "stream config ", path, ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_stream_config(ss.str(), path);
+  return parse_stream_config(read_file(path, "stream config"), path);
 }
 
 namespace {

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
 #include "tensor/error.h"
@@ -399,11 +398,7 @@ class Parser {
 Value parse(const std::string& text, const std::string& source) { return Parser(text, source).document(); }
 
 Value parse_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  COMAC_CHECK(f, "cannot read ", path, ": ", std::strerror(errno));
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse(ss.str(), path);
+  return parse(comac::read_file(path, "JSON file"), path);
 }
 
 void write_file(const std::string& path, const Value& v) { comac::write_file_atomic(path, v.dump() + "\n"); }

@@ -94,6 +94,10 @@ TEST(Checkpoint, BadFilesAreClearErrors) {
   write_all(dir + "/junk.ckpt", std::string(100, 'x'));
   EXPECT_NE(error_of(dir + "/junk.ckpt").find("bad magic"), std::string::npos);
   EXPECT_NE(error_of(dir + "/missing.ckpt").find("cannot open"), std::string::npos);
+  // A folder (e.g. checkpoints/embedded for checkpoints/embedded/source.ckpt) is named as such,
+  // not a stream error from the standard library.
+  const std::string folder = error_of(dir);
+  EXPECT_NE(folder.find("checkpoint " + dir + ": is a folder, not a file"), std::string::npos) << folder;
 
   // Shape mismatch names the file and the tensor.
   Net wide(5);

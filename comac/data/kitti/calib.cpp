@@ -4,21 +4,16 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <memory>
 #include <sstream>
 
 #include "tensor/error.h"
+#include "tensor/file_io.h"
 
 namespace comac::data::kitti {
 
 CalibFile CalibFile::read(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  COMAC_CHECK(file, "calibration ", path, ": cannot open");
-  std::stringstream text;
-  text << file.rdbuf();
-  COMAC_CHECK(!file.bad(), "calibration ", path, ": read failed");
-  return parse(text.str(), path);
+  return parse(read_file(path, "calibration"), path);
 }
 
 CalibFile CalibFile::parse(const std::string& text, const std::string& path) {
