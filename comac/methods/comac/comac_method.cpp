@@ -299,6 +299,9 @@ void ComacMethod::teachers(const data::Frame& f, TeacherOut* t, ModalOutputs* so
 // draws side by side.
 void ComacMethod::student_lane(int m, StudentLanes& a, StageTimer& timer) {
   JobTurns::Pass pass{a.turns, m};  // however the lane ends (an exception, no camera)
+  struct ResetTape {  // an exception must not leave this lane's graph on its thread's tape,
+    ~ResetTape() { ag::tape().reset(); }  // whose next backward would run it (the runner
+  } reset_tape;                           // resets only the calling thread's)
   struct ReleaseHelper {  // the 2D lane lets the 3D lane's help() end on every path
     ag::DeferredGrads* d;
     ~ReleaseHelper() {
