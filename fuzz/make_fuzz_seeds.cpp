@@ -16,7 +16,7 @@
 #include "comac/data/kitti/scan_files.h"
 #include "comac/data/stream_config.h"
 #include "comac/models/preset.h"
-#include "comac/util/file_bytes.h"
+#include "tensor/file_io.h"
 
 using namespace comac;
 using namespace comac::data;

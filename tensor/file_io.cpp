@@ -46,7 +46,10 @@ void write_file_atomic(const std::string& path, const std::string& bytes) {
   }
 }
 
-std::string read_file(const std::string& path, const std::string& what) {
+namespace {
+// One reader for both buffer kinds (std::string, std::vector<unsigned char>).
+template <class Buffer>
+Buffer read_whole(const std::string& path, const std::string& what) {
   const int fd = ::open(path.c_str(), O_RDONLY);
   COMAC_CHECK(fd >= 0, what, " ", path, ": cannot open (", std::strerror(errno), ")");
   struct Closer {
@@ -55,19 +58,27 @@ std::string read_file(const std::string& path, const std::string& what) {
   } closer{fd};
   struct stat st {};
   COMAC_CHECK(::fstat(fd, &st) == 0, what, " ", path, ": cannot stat (", std::strerror(errno), ")");
-  COMAC_CHECK(!S_ISDIR(st.st_mode), what, " ", path, ": is a folder, not a file");
+  COMAC_CHECK(!S_ISDIR(st.st_mode), what, " ", path, ": is a folder, not a regular file");
   COMAC_CHECK(S_ISREG(st.st_mode), what, " ", path, ": not a regular file");
-  std::string bytes(static_cast<size_t>(st.st_size), '\0');
+  Buffer bytes(static_cast<size_t>(st.st_size), 0);
   size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t r = ::read(fd, bytes.data() + done, bytes.size() - done);
     if (r < 0 && errno == EINTR) continue;
     COMAC_CHECK(r >= 0, what, " ", path, ": read failed (", std::strerror(errno), ")");
-    if (r == 0) break;  // shorter than it was when stat'ed: keep what was read
+    COMAC_CHECK(r > 0, what, " ", path, ": read failed (", st.st_size, " bytes expected, ", done, " read)");
     done += static_cast<size_t>(r);
   }
-  bytes.resize(done);
   return bytes;
+}
+}  // namespace
+
+std::string read_file(const std::string& path, const std::string& what) {
+  return read_whole<std::string>(path, what);
+}
+
+std::vector<unsigned char> read_file_bytes(const std::string& path, const std::string& what) {
+  return read_whole<std::vector<unsigned char>>(path, what);
 }
 
 }  // namespace comac

@@ -97,7 +97,7 @@ TEST(Checkpoint, BadFilesAreClearErrors) {
   // A folder (e.g. checkpoints/embedded for checkpoints/embedded/source.ckpt) is named as such,
   // not a stream error from the standard library.
   const std::string folder = error_of(dir);
-  EXPECT_NE(folder.find("checkpoint " + dir + ": is a folder, not a file"), std::string::npos) << folder;
+  EXPECT_NE(folder.find("checkpoint " + dir + ": is a folder, not a regular file"), std::string::npos) << folder;
 
   // Shape mismatch names the file and the tensor.
   Net wide(5);

@@ -11,9 +11,9 @@
 
 #include "autograd/checkpoint.h"
 #include "comac/models/preset.h"
-#include "comac/util/file_bytes.h"
 #include "comac/util/json.h"
 #include "tensor/error.h"
+#include "tensor/file_io.h"
 #include "tests/support/error_text.h"
 #include "tests/support/test_support.h"
 

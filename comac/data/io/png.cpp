@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstring>
 
-#include "comac/util/file_bytes.h"
 #include "tensor/error.h"
+#include "tensor/file_io.h"
 
 namespace comac::data {
 

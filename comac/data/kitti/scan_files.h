@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "comac/util/file_bytes.h"
+#include "tensor/file_io.h"
 #include "tensor/tensor.h"
 
 namespace comac::data::kitti {
@@ -25,6 +25,6 @@ std::vector<uint32_t> parse_labels(const unsigned char* data, size_t size, int64
                                    const std::string& what);
 void write_labels(const std::string& path, const std::vector<uint32_t>& raw_ids);
 
-using ::comac::read_file_bytes;  // comac/util/file_bytes.h
+using ::comac::read_file_bytes;  // tensor/file_io.h
 
 }  // namespace comac::data::kitti
