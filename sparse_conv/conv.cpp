@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "kernels/gemm.h"
+#include "sparse_conv/pair_fma.h"
 #include "tensor/arena.h"
 #include "tensor/threads.h"
 
@@ -67,14 +68,38 @@ void check_view(const RuleView& v, const ConvDims& d, const char* what) {
   }
 }
 
+// W[w] as pair_fma takes it, [ci, co], for every offset the view uses: w itself, or (trans_w)
+// each [co, ci] block transposed once into `arena` (the caller's scope spans the tiles).
+const float* direct_weights(Arena& arena, const float* w, const RuleView& v, int64_t ci, int64_t co, bool trans_w) {
+  if (!trans_w) return w;
+  const int64_t wsize = ci * co;
+  int32_t last = v.identity_weight;
+  for (int e = 0; e < v.num_entries; ++e) last = std::max(last, v.entries[e].weight);
+  float* t = arena.alloc<float>(static_cast<size_t>((last + 1) * wsize));
+  const auto transpose = [&](int32_t k) {
+    const float* src = w + k * wsize;  // [co, ci]
+    float* dst = t + k * wsize;        // [ci, co]
+    for (int64_t j = 0; j < co; ++j)
+      for (int64_t c = 0; c < ci; ++c) dst[c * co + j] = src[j * ci + c];
+  };
+  if (v.identity_weight >= 0) transpose(v.identity_weight);
+  for (int e = 0; e < v.num_entries; ++e) transpose(v.entries[e].weight);
+  return t;
+}
+
 // The tiled gather-GEMM-scatter (see conv.h). ci/co are the kernel's own in/out widths; with
-// trans_w the weights W[w] are stored [co, ci] and used transposed (the input gradient).
+// trans_w the weights W[w] are stored [co, ci] and used transposed (the input gradient). Widths
+// pair_fma supports skip the gather and the GEMM (direct, unless the tuning asks for the GEMM).
 void conv_tiled(float* out, const float* in, const float* w, const RuleView& v, int64_t ci, int64_t co, bool trans_w,
-                bool accumulate, int64_t tile) {
+                bool accumulate, int64_t tile, bool allow_direct) {
   const int64_t n_out = v.n_out;
   if (n_out == 0 || co == 0) return;
   const int64_t tiles = (n_out + tile - 1) / tile;
   const int64_t wsize = ci * co;
+  const bool direct = allow_direct && ci > 0 && pair_fma_supports(co);
+  Arena& caller_arena = thread_arena();
+  Arena::Scope caller_scope(caller_arena);
+  const float* wd = direct ? direct_weights(caller_arena, w, v, ci, co, trans_w) : nullptr;
   // Always a parallel region, even for one tile: inside a team of one, Eigen would fork its
   // own threads for the GEMMs (and change their blocking, hence their rounding).
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
@@ -82,6 +107,16 @@ void conv_tiled(float* out, const float* in, const float* w, const RuleView& v, 
     const int64_t r0 = t * tile, r1 = std::min(n_out, r0 + tile), rows = r1 - r0;
     float* o = out + r0 * co;
     if (!accumulate) std::fill(o, o + rows * co, 0.0f);
+    if (direct) {
+      if (v.identity_weight >= 0) identity_fma(o, in + r0 * ci, wd + v.identity_weight * wsize, rows, ci, co);
+      for (int e = 0; e < v.num_entries; ++e) {
+        const RuleEntry& en = v.entries[e];
+        const int32_t* lo = std::lower_bound(en.out, en.out + en.count, static_cast<int32_t>(r0));
+        const int32_t* hi = std::lower_bound(lo, en.out + en.count, static_cast<int32_t>(r1));
+        if (hi > lo) pair_fma(o, r0, in, wd + en.weight * wsize, en.in + (lo - en.out), lo, hi - lo, ci, co);
+      }
+      continue;
+    }
     if (v.identity_weight >= 0 && ci > 0)
       k::gemm(o, in + r0 * ci, w + v.identity_weight * wsize,
               {.M = rows, .N = co, .K = ci, .trans_b = trans_w, .beta = 1.0f});
@@ -131,7 +166,7 @@ void sparse_conv_forward(float* out, const float* in, const float* w, const Rule
                          const ConvTuning& t) {
   check_view(v, d, "sparse_conv_forward");
   const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(v.n_out);
-  conv_tiled(out, in, w, v, d.cin, d.cout, false, false, tile);
+  conv_tiled(out, in, w, v, d.cin, d.cout, false, false, tile, t.direct);
 }
 
 void sparse_conv_backward_input(float* din, const float* dout, const float* w, const RuleView& v, const ConvDims& d,
@@ -139,7 +174,7 @@ void sparse_conv_backward_input(float* din, const float* dout, const float* w, c
   check_view(v, d, "sparse_conv_backward_input");
   const RuleView s = v.swapped();
   const int64_t tile = t.tile_rows > 0 ? t.tile_rows : conv_tile_rows(s.n_out);
-  conv_tiled(din, dout, w, s, d.cout, d.cin, true, true, tile);
+  conv_tiled(din, dout, w, s, d.cout, d.cin, true, true, tile, t.direct);
 }
 
 void sparse_conv_backward_weight(float* dw, const float* in, const float* dout, const RuleView& v,

@@ -49,6 +49,8 @@ const std::vector<ConvLayer> kConvLayers = {
     {"dec_level2", 256, 128, 3, 1, 76, 120, true},
     {"dec_level1", 128, 64, 3, 1, 152, 240, true},
     {"dec_level0", 128, 64, 3, 1, 304, 480, true},
+    // the embedded preset's stem: 3 -> 16 channels at the padded 160x240 target image
+    {"emb_conv1", 3, 16, 7, 1, 160, 240, false},
 };
 
 struct ConvTLayer {

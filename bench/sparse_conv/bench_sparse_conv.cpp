@@ -189,3 +189,35 @@ BENCHMARK(BM_LevelSubmConv)
     ->ArgsProduct({{0}, {0, 1, 2, 3, 4, 5}, {0, 1}, {0, 64, 128, 256, 512, 1024, 2048, 4096}, {1, 2}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
+
+// The embedded UNetSCN's submanifold convs (m = 8: planes a = 8 (l + 1), levels 0..4; a -> a
+// and the post-join 2a -> a) on the KITTI frame: the forward and the input gradient, each with
+// pair_fma (direct 1) and with the gather-GEMM-scatter (direct 0). The data behind
+// ConvTuning::direct. Args: level, wide, pass (0 forward, 1 input gradient), direct, threads.
+static void BM_SubmConvWidths(benchmark::State& state) {
+  const BenchFrame& f = bench::bench_frame(1);
+  set_num_threads(static_cast<int>(state.range(4)));
+  state.SetLabel(f.name);
+  const int level = static_cast<int>(state.range(0));
+  const int64_t a = 8 * (level + 1), cin = state.range(1) ? 2 * a : a;
+  MapCache maps;
+  maps.reset(f.keys);
+  const RuleView v = subm_view(maps.subm(level));
+  Tensor x = random({v.n_in, cin}, 1), w = random({27, cin, a}, 2), y = Tensor::empty({v.n_out, a}),
+         dy = random({v.n_out, a}, 3), dx = Tensor::zeros({v.n_in, cin});
+  const ConvDims d{cin, a, 27};
+  const ConvTuning t{.direct = state.range(3) != 0};
+  const bool input_grad = state.range(2) != 0;
+  for (auto _ : state) {
+    if (input_grad) sparse_conv_backward_input(dx.data(), dy.data(), w.data(), v, d, t);
+    else sparse_conv_forward(y.data(), x.data(), w.data(), v, d, t);
+    benchmark::DoNotOptimize(input_grad ? dx.data() : y.data());
+  }
+  state.counters["FLOP/s"] = benchmark::Counter(2.0 * v.pairs() * cin * a, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["sites"] = static_cast<double>(v.n_out);
+}
+BENCHMARK(BM_SubmConvWidths)
+    ->ArgNames({"level", "wide", "pass", "direct", "threads"})
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}, {0, 1}, {0, 1}, {1}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);

@@ -1,5 +1,7 @@
 // The fast tiled path against the plain reference, over channel counts and tile sizes swept
-// around the edges (1, odd, just under / at / over a tile), and the engine's edge cases.
+// around the edges (1, odd, just under / at / over a tile), with the direct pair kernel
+// (pair_fma: every width it takes, 8 to 64, forward and transposed) and with the GEMM, and the
+// engine's edge cases.
 #include <gtest/gtest.h>
 
 #include "sparse_conv/conv.h"
@@ -18,12 +20,13 @@ struct Result {
   Tensor y, dx, dw;
 };
 
-Result run_fast(const RuleView& v, const Tensor& x, const Tensor& w, const Tensor& r, int64_t tile) {
+Result run_fast(const RuleView& v, const Tensor& x, const Tensor& w, const Tensor& r, int64_t tile,
+                bool direct = true) {
   const ConvDims d{x.size(1), w.size(2), w.size(0)};
   Result res{Tensor::empty({v.n_out, d.cout}), Tensor::full({v.n_in, d.cin}, 0.5f),
              Tensor::full({d.volume, d.cin, d.cout}, -0.25f)};  // gradients accumulate onto these
-  sparse_conv_forward(res.y.data(), x.data(), w.data(), v, d, {tile});
-  sparse_conv_backward_input(res.dx.data(), r.data(), w.data(), v, d, {tile});
+  sparse_conv_forward(res.y.data(), x.data(), w.data(), v, d, {tile, direct});
+  sparse_conv_backward_input(res.dx.data(), r.data(), w.data(), v, d, {tile, direct});
   sparse_conv_backward_weight(res.dw.data(), x.data(), r.data(), v, d);
   return res;
 }
@@ -69,14 +72,17 @@ TEST(ConvFastVsReference, ChannelAndTileSweep) {
   auto sites = test::random_sites(rng, {0, 0, 0, 0}, {10, 10, 10}, 0.13);
   Frame f(sites);
   for (int kind = 0; kind < 3; ++kind)
-    for (auto [cin, cout] : {std::pair<int64_t, int64_t>{1, 1}, {1, 16}, {3, 17}, {16, 16}, {17, 15}, {33, 64}})
-      for (int64_t tile : {1, 7, 63, 64, 65, 0}) {
-        const RuleView& v = f.view[kind];
-        Tensor x = test::random_tensor({v.n_in, cin}, rng), w = test::random_tensor({kVolume[kind], cin, cout}, rng),
-               r = test::random_tensor({v.n_out, cout}, rng);
-        expect_close(run_fast(v, x, w, r, tile), run_reference(v, x, w, r),
-                     str("kind ", kind, " cin ", cin, " cout ", cout, " tile ", tile, " sites ", v.n_in, "->", v.n_out));
-      }
+    for (auto [cin, cout] : {std::pair<int64_t, int64_t>{1, 1}, {1, 16}, {3, 17}, {16, 16}, {17, 15}, {33, 64},
+                             {8, 32}, {48, 8}, {24, 40}})
+      for (int64_t tile : {1, 7, 63, 64, 65, 0})
+        for (bool direct : {true, false}) {
+          const RuleView& v = f.view[kind];
+          Tensor x = test::random_tensor({v.n_in, cin}, rng), w = test::random_tensor({kVolume[kind], cin, cout}, rng),
+                 r = test::random_tensor({v.n_out, cout}, rng);
+          expect_close(run_fast(v, x, w, r, tile, direct), run_reference(v, x, w, r),
+                       str("kind ", kind, " cin ", cin, " cout ", cout, " tile ", tile, " direct ", direct, " sites ",
+                           v.n_in, "->", v.n_out));
+        }
 }
 
 TEST(ConvEdgeCases, ZeroSitesGiveValidEmptyResults) {
