@@ -9,8 +9,8 @@
 // the tiles run in parallel; a tile first takes the identity offset as one GEMM straight on
 // the contiguous input rows, then for each offset finds its pairs by binary search in the
 // ascending out list, gathers their input rows, multiplies them by W[w] (kernels::gemm, Eigen)
-// and adds the product rows into the tile, which stays in cache; for output widths of 8, 16,
-// 32, 48 or 64 (the embedded UNetSCN's) pair_fma does the same straight from the input rows,
+// and adds the product rows into the tile, which stays in cache; for output widths of 8 to 64
+// by 8 (the embedded UNetSCN's) pair_fma does the same straight from the input rows,
 // without the gathered copy, Eigen's packing and the product buffer. Each output row sums its
 // offsets in one fixed order and no two threads write one row, so there are no atomics and
 // the result is the same bit for bit at any thread count (tiles depend on the shape only).
@@ -50,7 +50,7 @@ struct ConvDims {
 
 // Tuning of the fast path: 0 picks the output tile from the shape (conv_tile_rows). A tile of
 // n_out rows is the plain per-offset gather-GEMM-scatter (one GEMM per offset).
-// direct: output widths pair_fma supports (8, 16, 32, 48, 64) skip the gather-GEMM-scatter and run
+// direct: output widths pair_fma supports (8, 16, ..., 64) skip the gather-GEMM-scatter and run
 // pair_fma straight from the rows; false keeps the GEMM (the benchmarks compare the two).
 struct ConvTuning {
   int64_t tile_rows = 0;

@@ -6,61 +6,74 @@ namespace comac::sparse {
 
 namespace {
 
-// P pairs at a time, so that P independent accumulator rows hide the multiply-add latency
-// (one pair alone is a chain of ci dependent multiply-adds). CO is a compile-time width so the
-// j loops vectorise into whole registers and the accumulators stay in them. Every out element
-// is its ci products summed in order from zero, then added to the row, whatever P.
-template <int CO, int P, class Src, class Dst>
-void block_fma(float* out, const float* in, const float* w, int64_t p, int64_t ci, Src src, Dst dst) {
+// Columns [j0, j0 + CW) of the out rows of P pairs (rows of ld floats, W rows too), P at a time
+// so that P independent accumulator rows hide the multiply-add latency (one pair alone is a
+// chain of ci dependent multiply-adds). CW is a compile-time width so the j loops vectorise
+// into whole registers and the accumulators stay in them. Every out element is its ci
+// products summed in order from zero, then added to the row, whatever P or the column split.
+template <int CW, int P, class Src, class Dst>
+void block_fma(float* out, const float* in, const float* w, int64_t ld, int64_t j0, int64_t p, int64_t ci, Src src,
+               Dst dst) {
   const float* a[P];
   for (int q = 0; q < P; ++q) a[q] = in + src(p + q) * ci;
-  float acc[P][CO];
+  float acc[P][CW];
 #pragma GCC unroll 4
   for (int q = 0; q < P; ++q)
 #pragma omp simd
-    for (int j = 0; j < CO; ++j) acc[q][j] = 0.0f;
+    for (int j = 0; j < CW; ++j) acc[q][j] = 0.0f;
   for (int64_t c = 0; c < ci; ++c) {
-    const float* wr = w + c * CO;
+    const float* wr = w + c * ld + j0;
 #pragma GCC unroll 4
     for (int q = 0; q < P; ++q) {
       const float x = a[q][c];
 #pragma omp simd
-      for (int j = 0; j < CO; ++j) acc[q][j] += x * wr[j];
+      for (int j = 0; j < CW; ++j) acc[q][j] += x * wr[j];
     }
   }
 #pragma GCC unroll 4
   for (int q = 0; q < P; ++q) {
-    float* o = out + dst(p + q) * CO;
+    float* o = out + dst(p + q) * ld + j0;
 #pragma omp simd
-    for (int j = 0; j < CO; ++j) o[j] += acc[q][j];
+    for (int j = 0; j < CW; ++j) o[j] += acc[q][j];
   }
 }
 
-// Blocks of four pairs, then the last m % 4 one at a time.
-template <int CO, class Src, class Dst>
-void width_fma(float* out, const float* in, const float* w, int64_t m, int64_t ci, Src src, Dst dst) {
+// Columns [j0, j0 + CW) of every pair: blocks of four pairs, then the last m % 4 one at a time.
+template <int CW, class Src, class Dst>
+void columns_fma(float* out, const float* in, const float* w, int64_t ld, int64_t j0, int64_t m, int64_t ci, Src src,
+                 Dst dst) {
   int64_t p = 0;
-  for (; p + 4 <= m; p += 4) block_fma<CO, 4>(out, in, w, p, ci, src, dst);
-  for (; p < m; ++p) block_fma<CO, 1>(out, in, w, p, ci, src, dst);
+  for (; p + 4 <= m; p += 4) block_fma<CW, 4>(out, in, w, ld, j0, p, ci, src, dst);
+  for (; p < m; ++p) block_fma<CW, 1>(out, in, w, ld, j0, p, ci, src, dst);
 }
 
-// BM_SubmConvWidths: 8, 16, 32 and 48 wide beat the GEMM (0.34-0.75 of its time); 24 and 40
-// lose (1.2-1.6: their rows do not fill whole 16-lane registers), so they keep the GEMM.
+// Widths that are not a multiple of 16 run as a multiple of 16 and a last 8 columns: a 24- or
+// 40-float accumulator row does not fill whole 16-lane registers, and GCC spills it
+// (BM_SubmConvWidths: 1.2-1.6 of the GEMM's time that way).
 template <class Src, class Dst>
 void dispatch(float* out, const float* in, const float* w, int64_t m, int64_t ci, int64_t co, Src src, Dst dst) {
   switch (co) {
-    case 8: return width_fma<8>(out, in, w, m, ci, src, dst);
-    case 16: return width_fma<16>(out, in, w, m, ci, src, dst);
-    case 32: return width_fma<32>(out, in, w, m, ci, src, dst);
-    case 48: return width_fma<48>(out, in, w, m, ci, src, dst);
-    case 64: return width_fma<64>(out, in, w, m, ci, src, dst);
-    default: COMAC_CHECK(false, "pair_fma: output width ", co, " is not one of 8, 16, 32, 48, 64");
+    case 8: return columns_fma<8>(out, in, w, co, 0, m, ci, src, dst);
+    case 16: return columns_fma<16>(out, in, w, co, 0, m, ci, src, dst);
+    case 24:
+      columns_fma<16>(out, in, w, co, 0, m, ci, src, dst);
+      return columns_fma<8>(out, in, w, co, 16, m, ci, src, dst);
+    case 32: return columns_fma<32>(out, in, w, co, 0, m, ci, src, dst);
+    case 40:
+      columns_fma<32>(out, in, w, co, 0, m, ci, src, dst);
+      return columns_fma<8>(out, in, w, co, 32, m, ci, src, dst);
+    case 48: return columns_fma<48>(out, in, w, co, 0, m, ci, src, dst);
+    case 56:
+      columns_fma<48>(out, in, w, co, 0, m, ci, src, dst);
+      return columns_fma<8>(out, in, w, co, 48, m, ci, src, dst);
+    case 64: return columns_fma<64>(out, in, w, co, 0, m, ci, src, dst);
+    default: COMAC_CHECK(false, "pair_fma: output width ", co, " is not one of 8, 16, ..., 64");
   }
 }
 
 }  // namespace
 
-bool pair_fma_supports(int64_t co) { return co == 8 || (co % 16 == 0 && co >= 16 && co <= 64); }
+bool pair_fma_supports(int64_t co) { return co >= 8 && co <= 64 && co % 8 == 0; }
 
 void pair_fma(float* out, int64_t out_row0, const float* in, const float* w, const int32_t* src,
               const int32_t* dst, int64_t m, int64_t ci, int64_t co) {

@@ -12,7 +12,7 @@
 
 namespace comac::sparse {
 
-// The output widths the kernel is built for (8, 16, 32, 48, 64); others use the GEMM.
+// The output widths the kernel is built for (8, 16, ..., 64); others use the GEMM.
 bool pair_fma_supports(int64_t co);
 
 // out[dst[p] - out_row0] += in[src[p]] * w for p < m; in rows have ci floats, out rows co.
