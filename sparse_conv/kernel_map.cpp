@@ -39,6 +39,47 @@ void fill_table(CoordHashTable& table, const uint64_t* keys, int64_t n) {
   }
 }
 
+namespace {
+// Pass 2 of both builders: from nb[i * 13 + h] (the site at offset h of site i, or -1), each
+// chunk writes its pairs at its own positions, sites ascending.
+void write_subm_pairs(SubmMap& map, const int32_t* nb, const int64_t* counts, int64_t* pos, int64_t n) {
+  constexpr int H = kSubmHalf;
+  const int64_t chunks = chunks_of(n);
+  chunk_positions(pos, map.start, counts, chunks, H);
+  map.pairs = IntTensor::empty({std::max<int64_t>(2 * map.start[H], 1)});
+#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (chunks > 1)
+  for (int64_t c = 0; c < chunks; ++c) {
+    int64_t at[H];
+    for (int h = 0; h < H; ++h) at[h] = pos[c * H + h] - map.start[h];
+    const int64_t i1 = std::min(n, (c + 1) * kSiteChunk);
+    for (int64_t i = c * kSiteChunk; i < i1; ++i) {
+      const int32_t* row = nb + i * H;
+      for (int h = 0; h < H; ++h) {
+        if (row[h] < 0) continue;
+        int32_t* a = map.pairs.data() + 2 * map.start[h];
+        a[at[h]] = static_cast<int32_t>(i);
+        a[map.count(h) + at[h]] = row[h];
+        at[h]++;
+      }
+    }
+  }
+}
+
+bool interior(const Coord& p) {
+  return p.x > kCoordMin && p.x < kCoordMax && p.y > kCoordMin && p.y < kCoordMax && p.z > kCoordMin &&
+         p.z < kCoordMax;
+}
+
+// Offsets of a site on the packing limits whose neighbour would leave them: key arithmetic
+// there would wrap into the next field, so they get no neighbour (there is no site there).
+void clear_out_of_range(int32_t* out, const Coord& p) {
+  for (int h = 0; h < kSubmHalf; ++h) {
+    const int64_t x = int64_t{p.x} + subm_dx(h), y = int64_t{p.y} + subm_dy(h), z = int64_t{p.z} + subm_dz(h);
+    if (!(coord_in_range(x) && coord_in_range(y) && coord_in_range(z))) out[h] = -1;
+  }
+}
+}  // namespace
+
 void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHashTable& table) {
   map.num_sites = n;
   const int64_t chunks = chunks_of(n);
@@ -59,10 +100,8 @@ void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHa
     for (int64_t i = c * kSiteChunk; i < i1; ++i) {
       const uint64_t key = keys[i];
       const Coord p = unpack_key(key);
-      const bool interior = p.x > kCoordMin && p.x < kCoordMax && p.y > kCoordMin && p.y < kCoordMax &&
-                            p.z > kCoordMin && p.z < kCoordMax;
       int32_t* out = nb + i * H;
-      if (interior) {
+      if (interior(p)) {
         uint64_t q[H];
         for (int h = 0; h < H; ++h) q[h] = key + static_cast<uint64_t>(delta[h]);
         table.find_batch(q, out, H);
@@ -79,26 +118,57 @@ void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHa
     }
     for (int h = 0; h < H; ++h) counts[c * H + h] = cnt[h];
   }
-  chunk_positions(pos, map.start, counts, chunks, H);
-  map.pairs = IntTensor::empty({std::max<int64_t>(2 * map.start[H], 1)});
+  write_subm_pairs(map, nb, counts, pos, n);
+}
 
-  // Pass 2: each chunk writes its pairs at its own positions, sites ascending.
+void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n) {
+  map.num_sites = n;
+  const int64_t chunks = chunks_of(n);
+  constexpr int H = kSubmHalf;
+  Arena& arena = thread_arena();
+  Arena::Scope scope(arena);
+  int32_t* nb = arena.alloc<int32_t>(static_cast<size_t>(std::max<int64_t>(n, 1) * H));
+  int64_t* counts = arena.alloc<int64_t>(static_cast<size_t>(std::max<int64_t>(chunks, 1) * H));
+  int64_t* pos = arena.alloc<int64_t>(static_cast<size_t>(std::max<int64_t>(chunks, 1) * H));
+  // The half offsets in five runs of one (dx, dy): h = 3g + dz + 1 for g < 4 (dz = -1, 0, 1),
+  // and h = 12 (dx = dy = 0, dz = -1). Keys are signed here: a target may lie below key 0.
+  constexpr int G = 5;
+  int64_t base[G];
+  for (int g = 0; g < G; ++g) base[g] = key_delta(subm_dx(3 * g), subm_dy(3 * g), 0);
+  const auto key = [keys](int64_t j) { return static_cast<int64_t>(keys[j]); };
+
+  // Pass 1: for each run, one pointer walks the keys alongside the sites (targets ascend with
+  // the sites), so the up to three neighbours of a run are the keys at and just after it.
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (chunks > 1)
   for (int64_t c = 0; c < chunks; ++c) {
-    int64_t at[H];
-    for (int h = 0; h < H; ++h) at[h] = pos[c * H + h] - map.start[h];
-    const int64_t i1 = std::min(n, (c + 1) * kSiteChunk);
-    for (int64_t i = c * kSiteChunk; i < i1; ++i) {
-      const int32_t* row = nb + i * H;
-      for (int h = 0; h < H; ++h) {
-        if (row[h] < 0) continue;
-        int32_t* a = map.pairs.data() + 2 * map.start[h];
-        a[at[h]] = static_cast<int32_t>(i);
-        a[map.count(h) + at[h]] = row[h];
-        at[h]++;
-      }
+    const int64_t i0 = c * kSiteChunk, i1 = std::min(n, (c + 1) * kSiteChunk);
+    int64_t j[G];
+    for (int g = 0; g < G; ++g) {
+      const int64_t first = key(i0) + base[g] - 1;
+      j[g] = first < 0 ? 0 : std::lower_bound(keys, keys + n, static_cast<uint64_t>(first)) - keys;
     }
+    int64_t cnt[H] = {};
+    for (int64_t i = i0; i < i1; ++i) {
+      int32_t* out = nb + i * H;
+      for (int g = 0; g < G; ++g) {
+        const int64_t t = key(i) + base[g];  // the run's dz = 0 key
+        int64_t k = j[g];
+        while (k < n && key(k) < t - 1) ++k;
+        j[g] = k;
+        const int runs = g < 4 ? 3 : 1;
+        for (int d = 0; d < runs; ++d) {
+          const bool hit = k < n && key(k) == t - 1 + d;
+          out[3 * g + d] = hit ? static_cast<int32_t>(k) : -1;
+          k += hit;
+        }
+      }
+      const Coord p = unpack_key(keys[i]);
+      if (!interior(p)) clear_out_of_range(out, p);
+      for (int h = 0; h < H; ++h) cnt[h] += out[h] >= 0;
+    }
+    for (int h = 0; h < H; ++h) counts[c * H + h] = cnt[h];
   }
+  write_subm_pairs(map, nb, counts, pos, n);
 }
 
 void build_down_map(DownMap& map, KeyTensor& parent_keys, CoordHashTable& parent_table, const uint64_t* keys,

@@ -29,7 +29,12 @@ struct SubmMap {
   int64_t rulebook_pairs() const { return num_sites + 2 * half_pairs(); }
 };
 
-// Queries the 13 half offsets of every site in `table` (key -> site index of keys[0..n)).
+// From the sorted unique keys[0..n) alone: the keys are walked alongside the sites, one
+// pointer per (dx, dy) run of offsets (a neighbour's key is key + delta, and the targets of
+// ascending sites ascend), with no hash probe. What MapCache builds.
+void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n);
+// The same map by querying the 13 half offsets of every site in `table` (key -> site index of
+// keys[0..n)): the hash-table reading, kept as the benchmarks' and tests' second opinion.
 void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHashTable& table);
 
 // Kernel 2, stride 2 down-sampling from a level to the next: the parent of child c is

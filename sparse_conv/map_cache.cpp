@@ -59,9 +59,8 @@ const CoordHashTable& MapCache::table(int l) {
 const SubmMap& MapCache::subm(int l) {
   Level& L = level(l);
   if (!L.subm_ok) {
-    const CoordHashTable& t = table(l);
     BuildClock clock{build_ms_};
-    build_subm_map(L.subm, L.keys.data(), L.keys.numel(), t);
+    build_subm_map(L.subm, L.keys.data(), L.keys.numel());
     L.subm_ok = true;
     L.builds.subm++;
   }

@@ -37,6 +37,20 @@ Tensor random(Shape s, uint64_t seed) {
 
 }  // namespace
 
+// Submanifold kernel map from the sorted voxels by the sorted walk (what MapCache builds: no
+// table), against the hash reading below.
+static void BM_SubmKernelMapWalk(benchmark::State& state) {
+  const BenchFrame& f = setup(state, 1);
+  SubmMap m;
+  for (auto _ : state) {
+    build_subm_map(m, f.keys.data(), f.keys.numel());
+    benchmark::DoNotOptimize(m.pairs.data());
+  }
+  state.counters["voxels"] = static_cast<double>(m.num_sites);
+  state.counters["pairs"] = static_cast<double>(m.rulebook_pairs());
+}
+BENCHMARK(BM_SubmKernelMapWalk)->ArgNames({"frame", "threads"})->ArgsProduct({{0, 1}, {1, 2}})->UseRealTime()->Unit(benchmark::kMillisecond);
+
 // Submanifold kernel map from the sorted voxels: the hash table fill plus the 13 half queries.
 static void BM_SubmKernelMap(benchmark::State& state) {
   const BenchFrame& f = setup(state, 1);

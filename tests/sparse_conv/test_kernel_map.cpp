@@ -30,6 +30,19 @@ std::set<std::array<int64_t, 3>> down_triplets(const DownMap& m) {
 void expect_ascending(const int32_t* a, int64_t n, const char* what) {
   for (int64_t i = 1; i < n; ++i) ASSERT_LT(a[i - 1], a[i]) << what << " at " << i;
 }
+// The submanifold map from the sorted walk (what MapCache builds); checks on the way that the
+// hash-table builder gives the same map, pair for pair and in the same order.
+SubmMap walked_subm_map(const KeyTensor& keys) {
+  SubmMap walked, hashed;
+  build_subm_map(walked, keys.data(), keys.numel());
+  CoordHashTable t;
+  fill_table(t, keys.data(), keys.numel());
+  build_subm_map(hashed, keys.data(), keys.numel(), t);
+  EXPECT_TRUE(std::equal(walked.start, walked.start + kSubmHalf + 1, hashed.start)) << "pairs per offset";
+  EXPECT_TRUE(std::equal(walked.pairs.data(), walked.pairs.data() + 2 * walked.half_pairs(), hashed.pairs.data()))
+      << "the sorted walk and the hash queries list different pairs";
+  return walked;
+}
 }  // namespace
 
 TEST(KernelMap, SubmanifoldMatchesBruteForceAtAllDensities) {
@@ -37,10 +50,7 @@ TEST(KernelMap, SubmanifoldMatchesBruteForceAtAllDensities) {
   for (double density : {0.01, 0.1, 0.5, 1.0}) {
     auto sites = test::random_sites(rng, {0, -5, 3, -2}, {9, 8, 11}, density, 2);
     KeyTensor keys = test::keys_of(sites);
-    CoordHashTable t;
-    fill_table(t, keys.data(), keys.numel());
-    SubmMap m;
-    build_subm_map(m, keys.data(), keys.numel(), t);
+    const SubmMap m = walked_subm_map(keys);
     EXPECT_EQ(subm_triplets(m), test::brute_subm(sites)) << "density " << density;
     for (int h = 0; h < kSubmHalf; ++h) {
       expect_ascending(m.site(h), m.count(h), "site list");
@@ -59,11 +69,23 @@ TEST(KernelMap, SubmanifoldAtThePackingLimitsDoesNotWrap) {
   s.push_back({1, kCoordMin, kCoordMin, kCoordMin});
   std::sort(s.begin(), s.end());
   KeyTensor keys = test::keys_of(s);
-  CoordHashTable t;
-  fill_table(t, keys.data(), keys.numel());
-  SubmMap m;
-  build_subm_map(m, keys.data(), keys.numel(), t);
-  EXPECT_EQ(subm_triplets(m), test::brute_subm(s));
+  EXPECT_EQ(subm_triplets(walked_subm_map(keys)), test::brute_subm(s));
+}
+
+TEST(KernelMap, SortedWalkAcrossChunksAndBatches) {
+  // Over 1,024 sites a chunk, so the walk's pointers start mid-list by binary search; three
+  // batches, so runs cross batch boundaries; dense and sparse.
+  Rng rng(25);
+  for (double density : {0.25, 0.6}) {
+    auto sites = test::random_sites(rng, {0, -12, -9, -6}, {24, 18, 14}, density, 3);
+    KeyTensor keys = test::keys_of(sites);
+    ASSERT_GT(keys.numel(), 3000);
+    for (int threads : {1, 2}) {
+      set_num_threads(threads);
+      EXPECT_EQ(subm_triplets(walked_subm_map(keys)), test::brute_subm(sites)) << "density " << density;
+    }
+  }
+  set_num_threads(2);
 }
 
 TEST(KernelMap, DownSamplingMatchesBruteForceWithNegativeCoordinates) {
@@ -109,9 +131,8 @@ TEST(KernelMap, SameMapsAtOneAndTwoThreads) {
   KeyTensor parents[2];
   for (int t = 0; t < 2; ++t) {
     set_num_threads(t + 1);
-    CoordHashTable table, pt;
-    fill_table(table, keys.data(), keys.numel());
-    build_subm_map(m[t], keys.data(), keys.numel(), table);
+    CoordHashTable pt;
+    build_subm_map(m[t], keys.data(), keys.numel());
     build_down_map(d[t], parents[t], pt, keys.data(), keys.numel());
   }
   set_num_threads(2);
