@@ -35,15 +35,7 @@ struct Tf<4> {
       out[5][k] = 4.0f * d1 - 5.0f * d3 + d5;
     }
   }
-  // One patch: o = B^T d and o = A^T m on scalars (for the loops that interleave tiles).
-  static inline void input1(float o[6], const float d[6]) {
-    o[0] = 4.0f * d[0] - 5.0f * d[2] + d[4];
-    o[1] = (d[3] + d[4]) - 4.0f * (d[1] + d[2]);
-    o[2] = (d[4] - d[3]) + 4.0f * (d[1] - d[2]);
-    o[3] = (d[4] - d[2]) + 2.0f * (d[3] - d[1]);
-    o[4] = (d[4] - d[2]) - 2.0f * (d[3] - d[1]);
-    o[5] = 4.0f * d[1] - 5.0f * d[3] + d[5];
-  }
+  // One patch: o = A^T m on scalars (for the loops that interleave tiles).
   static inline void output1(float o[4], const float m[6]) {
     const float a = m[1] + m[2], b = m[1] - m[2], c = m[3] + m[4], d = m[3] - m[4];
     o[0] = m[0] + a + c;
@@ -110,12 +102,6 @@ struct Tf<2> {
       out[2][k] = d2 - d1;
       out[3][k] = d1 - d3;
     }
-  }
-  static inline void input1(float o[4], const float d[4]) {
-    o[0] = d[0] - d[2];
-    o[1] = d[1] + d[2];
-    o[2] = d[2] - d[1];
-    o[3] = d[1] - d[3];
   }
   static inline void output1(float o[2], const float m[4]) {
     o[0] = m[0] + m[1] + m[2];
@@ -245,64 +231,73 @@ void filter_transform(float* U, const float* w, int64_t count, bool rotated) {
   }
 }
 
-// V[k][ci][k0 + j] for the tiles of one row segment of image n, channel ci (the 36 planes
-// plane_stride apart). Each patch row is deinterleaved into A runs (column j of every tile)
-// straight from x, zeros outside the image, then transformed along the columns into R and
-// along the rows into V. Scratch: (A*A + A) * nt floats.
+// V[k][ci][0 .. nt) for the tiles [t0, t1) of channel ci (the 36 planes plane_stride apart),
+// nt = t1 - t0. First every tile's patch is copied out, D[j][i][k] = column j of patch row i
+// (zeros outside the image, after the pre-op); then both 1-D transforms run over the whole
+// block at once, along the patch columns into R[b][i][k] (n = A * nt) and along the rows into
+// V (n = nt). A row segment is often under 16 tiles (15 at a 60-wide map): transforming it on
+// its own left the work to the loops' scalar remainders. Scratch: input_block_scratch<M>(nt).
 template <int M>
-void input_transform_segment(float* V, int64_t plane_stride, const float* x_c, const Geometry& g, int64_t th,
-                             int64_t tw0, int64_t tw1, float* scratch, const ChannelPreop& pre = {}) {
+int64_t input_block_scratch(int64_t nt) {
+  return 2 * Tf<M>::A * Tf<M>::A * nt;
+}
+
+template <int M>
+void input_transform_block(float* V, int64_t plane_stride, const Planes<const float>& x, int64_t ci,
+                           const Geometry& g, const WinogradTiling& t, int64_t t0, int64_t t1, float* scratch) {
   constexpr int A = Tf<M>::A;
-  const int64_t nt = tw1 - tw0;
-  float* R = scratch;  // R[i][b][k]: patch row i transformed along its columns
-  // Tiles [klo, khi) of the segment lie inside the image's columns: no checks there.
-  const int64_t klo = tw0 == 0 ? 1 : 0;
-  const int64_t khi = std::clamp<int64_t>((g.W - 1 - M) / M - tw0 + 1, klo, nt);
-  for (int i = 0; i < A; ++i) {
-    const int64_t r = th * M - 1 + i;
-    float* Ri = R + i * A * nt;
-    if (r < 0 || r >= g.H) {
-      std::fill(Ri, Ri + A * nt, 0.0f);
-      continue;
-    }
-    const float* xr = x_c + r * g.W + tw0 * M - 1;  // column j of tile k: xr[k * M + j]
-    auto tile = [&](int64_t k, const float* d) {
-      float o[A];
-      Tf<M>::input1(o, d);
-      for (int j = 0; j < A; ++j) Ri[j * nt + k] = o[j];
-    };
-    if (pre.on) {
-      const float ps = pre.scale, pt = pre.shift;
-#pragma omp simd
-      for (int64_t k = klo; k < khi; ++k) {
-        float d[A];
-        for (int j = 0; j < A; ++j) d[j] = std::max(xr[k * M + j] * ps + pt, 0.0f);
-        tile(k, d);
+  const int64_t nt = t1 - t0, run = A * nt;  // D[j] and R[b] are runs of A * nt
+  float* D = scratch;
+  float* R = D + A * run;
+  const ChannelPreop pre = x.preop(ci);
+  for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
+    const float* x_c = x.at(n, ci);
+    const int64_t ns = tw1 - tw0;
+    // Tiles [klo, khi) of the segment lie inside the image's columns: no checks there.
+    const int64_t klo = tw0 == 0 ? 1 : 0;
+    const int64_t khi = std::clamp<int64_t>((g.W - 1 - M) / M - tw0 + 1, klo, ns);
+    for (int i = 0; i < A; ++i) {
+      const int64_t r = th * M - 1 + i;
+      float* Di = D + i * nt + k0;  // column j of tile k: Di[j * run + k]
+      if (r < 0 || r >= g.H) {
+        for (int j = 0; j < A; ++j) std::fill(Di + j * run, Di + j * run + ns, 0.0f);
+        continue;
       }
-    } else {
-#pragma omp simd
-      for (int64_t k = klo; k < khi; ++k) {
-        float d[A];
-        for (int j = 0; j < A; ++j) d[j] = xr[k * M + j];
-        tile(k, d);
+      const float* xr = x_c + r * g.W + tw0 * M - 1;  // column j of tile k: xr[k * M + j]
+      // Columns j < M of a tile are one whole interleaved group of the row, the A - M after
+      // it the head of the next: two loops the compiler vectorises as grouped loads.
+      if (pre.on) {
+        const float ps = pre.scale, pt = pre.shift;
+        for (int64_t k = klo; k < khi; ++k)
+          for (int j = 0; j < M; ++j) Di[j * run + k] = std::max(xr[k * M + j] * ps + pt, 0.0f);
+        for (int64_t k = klo; k < khi; ++k)
+          for (int j = M; j < A; ++j) Di[j * run + k] = std::max(xr[k * M + j] * ps + pt, 0.0f);
+      } else {
+        for (int64_t k = klo; k < khi; ++k)
+          for (int j = 0; j < M; ++j) Di[j * run + k] = xr[k * M + j];
+        for (int64_t k = klo; k < khi; ++k)
+          for (int j = M; j < A; ++j) Di[j * run + k] = xr[k * M + j];
+      }
+      for (int64_t k = 0; k < ns; ++k) {  // the edge tiles, checked (padding is zero after the pre-op)
+        if (k == klo) k = khi;
+        if (k >= ns) break;
+        for (int j = 0; j < A; ++j) {
+          const int64_t c = (tw0 + k) * M - 1 + j;
+          Di[j * run + k] = c >= 0 && c < g.W ? pre(xr[k * M + j]) : 0.0f;
+        }
       }
     }
-    for (int64_t k = 0; k < nt; ++k) {  // the edge tiles, checked (padding is zero after the pre-op)
-      if (k == klo) k = khi;
-      if (k >= nt) break;
-      float d[A];
-      for (int j = 0; j < A; ++j) {
-        const int64_t c = (tw0 + k) * M - 1 + j;
-        d[j] = c >= 0 && c < g.W ? pre(xr[k * M + j]) : 0.0f;
-      }
-      tile(k, d);
-    }
+  });
+  const float* in[A];
+  float* out[A];
+  for (int j = 0; j < A; ++j) {  // along the patch columns, every row and tile at once
+    in[j] = D + j * run;
+    out[j] = R + j * run;
   }
-  for (int b = 0; b < A; ++b) {  // along the rows of the patch, into V
-    const float* in[A];
-    float* out[A];
+  Tf<M>::input(out, in, run);
+  for (int b = 0; b < A; ++b) {  // along the patch rows, into V
     for (int a = 0; a < A; ++a) {
-      in[a] = R + (a * A + b) * nt;
+      in[a] = R + b * run + a * nt;
       out[a] = V + (a * A + b) * plane_stride;
     }
     Tf<M>::input(out, in, nt);
@@ -454,7 +449,7 @@ void winograd_weight_grad_run(float* dw, const float* dy, const Planes<const flo
   Arena& arena = thread_arena();
   Arena::Scope outer(arena);
   float* dU = arena.alloc<float>(static_cast<size_t>(t.groups * AA * count));  // [group][k][co][ci]
-  const int64_t scratch_floats = (AA + A) * t.tiles_w + 64;
+  const int64_t scratch_floats = std::max((AA + A) * t.tiles_w + 64, input_block_scratch<M>(t.tile_block));
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
   for (int64_t it = 0; it < t.groups * co_blocks; ++it) {
     const int64_t gr = it / co_blocks, cb = it % co_blocks;
@@ -468,11 +463,7 @@ void winograd_weight_grad_run(float* dw, const float* dy, const Planes<const flo
       float* V = ta.alloc<float>(static_cast<size_t>(AA * s.Ci * nt));  // V[k][ci][tile]
       float* W = ta.alloc<float>(static_cast<size_t>(AA * nco * nt));   // W[k][co][tile]
       float* scratch = ta.alloc<float>(static_cast<size_t>(scratch_floats));
-      for (int64_t ci = 0; ci < s.Ci; ++ci)
-        for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
-          input_transform_segment<M>(V + ci * nt + k0, s.Ci * nt, x.at(n, ci), g, th, tw0, tw1, scratch,
-                                     x.preop(ci));
-        });
+      for (int64_t ci = 0; ci < s.Ci; ++ci) input_transform_block<M>(V + ci * nt, s.Ci * nt, x, ci, g, t, t0, t1, scratch);
       for (int64_t co = 0; co < nco; ++co)
         for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
           grad_output_transform_segment<M>(W + co * nt + k0, nco * nt, dy + (n * s.Co + co0 + co) * HW, g, th, tw0,
@@ -500,7 +491,7 @@ void winograd_run(const Planes<float>& y, const Planes<const float>& x, const fl
   Arena::Scope outer(arena);
   float* U = arena.alloc<float>(static_cast<size_t>(AA * g.cout * g.cin));
   filter_transform<M>(U, w, g.cout * g.cin, rotated);
-  const int64_t scratch_floats = (AA + A) * t.tiles_w + 64;
+  const int64_t scratch_floats = std::max((AA + A) * t.tiles_w + 64, input_block_scratch<M>(t.tile_block));
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
   for (int64_t it = 0; it < tile_blocks * co_blocks; ++it) {
     const int64_t tb = it / co_blocks, cb = it % co_blocks;
@@ -511,11 +502,7 @@ void winograd_run(const Planes<float>& y, const Planes<const float>& x, const fl
     float* V = ta.alloc<float>(static_cast<size_t>(AA * g.cin * nt));   // V[k][ci][tile]
     float* Mb = ta.alloc<float>(static_cast<size_t>(AA * nco * nt));    // M[k][co][tile]
     float* scratch = ta.alloc<float>(static_cast<size_t>(scratch_floats));
-    for (int64_t ci = 0; ci < g.cin; ++ci)
-      for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
-        input_transform_segment<M>(V + ci * nt + k0, g.cin * nt, x.at(n, ci), g, th, tw0, tw1, scratch,
-                                   x.preop(ci));
-      });
+    for (int64_t ci = 0; ci < g.cin; ++ci) input_transform_block<M>(V + ci * nt, g.cin * nt, x, ci, g, t, t0, t1, scratch);
     for (int k = 0; k < AA; ++k)
       if (rotated)  // U[k] is [cin, cout]
         gemm(Mb + k * nco * nt, U + k * g.cout * g.cin + co0, V + k * g.cin * nt,
