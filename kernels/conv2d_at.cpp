@@ -175,22 +175,36 @@ void conv2d_at_forward(float* y, const float* xa, const float* xb, int64_t ca, c
                        const int32_t* pixels, int64_t M, const Conv2dShape& s, const ConvInputPreop& pre) {
   conv2d_at_check(s, ca, pixels, M);
   const Geometry g(s, ca);
-  const int64_t nb = blocks(M);
   Arena::Scope outer(thread_arena());
   const int32_t* order = pixel_order(pixels, M, s.H, s.W, thread_arena());
-#pragma omp parallel for num_threads(threads_for(M * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
+  // Points on one pixel get one output row: the runs of equal pixels are adjacent in map order
+  // (LiDAR points share pixels: a quarter of them at the raw image, over a third in a half-size
+  // view). run[u] is the first position in `order` of distinct pixel u; rep[u] its point.
+  int32_t* run = thread_arena().alloc<int32_t>(static_cast<size_t>(M + 1));
+  int32_t* rep = thread_arena().alloc<int32_t>(static_cast<size_t>(std::max<int64_t>(M, 1)));
+  int64_t U = 0;
+  for (int64_t i = 0; i < M; ++i) {
+    const int32_t* p = pixels + 2 * order[i];
+    if (i > 0 && p[0] == pixels[2 * order[i - 1]] && p[1] == pixels[2 * order[i - 1] + 1]) continue;
+    run[U] = static_cast<int32_t>(i);
+    rep[U++] = order[i];
+  }
+  run[U] = static_cast<int32_t>(M);
+  const int64_t nb = blocks(U);
+#pragma omp parallel for num_threads(threads_for(U * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
   for (int64_t blk = 0; blk < nb; ++blk) {
-    const int64_t p0 = blk * kBlock, B = std::min(kBlock, M - p0);
+    const int64_t u0 = blk * kBlock, B = std::min(kBlock, U - u0);
     Arena& arena = thread_arena();
     Arena::Scope scope(arena);
     float* cols = arena.alloc<float>(static_cast<size_t>(B * g.K));
     float* yb = arena.alloc<float>(static_cast<size_t>(B * s.Co));
-    gather(cols, g.K, xa, xb, pixels, order, p0, B, 0, s.Ci, g, pre);
+    gather(cols, g.K, xa, xb, pixels, rep, u0, B, 0, s.Ci, g, pre);
     gemm(yb, cols, w, {.M = B, .N = s.Co, .K = g.K, .trans_b = true});
-    for (int64_t i = 0; i < B; ++i) {
-      float* dst = y + order[p0 + i] * s.Co;
-      for (int64_t co = 0; co < s.Co; ++co) dst[co] = yb[i * s.Co + co] + (b ? b[co] : 0.0f);
-    }
+    for (int64_t i = 0; i < B; ++i)
+      for (int32_t q = run[u0 + i]; q < run[u0 + i + 1]; ++q) {
+        float* dst = y + order[q] * s.Co;
+        for (int64_t co = 0; co < s.Co; ++co) dst[co] = yb[i * s.Co + co] + (b ? b[co] : 0.0f);
+      }
   }
 }
 
