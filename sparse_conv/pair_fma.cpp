@@ -47,11 +47,30 @@ void columns_fma(float* out, const float* in, const float* w, int64_t ld, int64_
   for (; p < m; ++p) block_fma<CW, 1>(out, in, w, ld, j0, p, ci, src, dst);
 }
 
+// The widest column chunk whose four accumulator rows fit the vector registers: 64 columns are
+// 16 of AVX-512's 32 registers, AVX2 and SSE (16 registers) take 16 and 8 columns (8
+// registers). Wider chunks spilled there (BM_SubmConvWidths, portable build: 1.15-1.3 of the
+// GEMM's time at 32 and 48 columns).
+#if defined(__AVX512F__)
+constexpr int kMaxChunk = 64;
+#elif defined(__AVX__)
+constexpr int kMaxChunk = 16;
+#else
+constexpr int kMaxChunk = 8;
+#endif
+
 // Widths that are not a multiple of 16 run as a multiple of 16 and a last 8 columns: a 24- or
 // 40-float accumulator row does not fill whole 16-lane registers, and GCC spills it
 // (BM_SubmConvWidths: 1.2-1.6 of the GEMM's time that way).
 template <class Src, class Dst>
 void dispatch(float* out, const float* in, const float* w, int64_t m, int64_t ci, int64_t co, Src src, Dst dst) {
+  COMAC_CHECK(co >= 8 && co <= 64 && co % 8 == 0, "pair_fma: output width ", co, " is not one of 8, 16, ..., 64");
+  if constexpr (kMaxChunk < 64) {
+    int64_t j0 = 0;
+    for (; j0 + kMaxChunk <= co; j0 += kMaxChunk) columns_fma<kMaxChunk>(out, in, w, co, j0, m, ci, src, dst);
+    if (j0 < co) columns_fma<8>(out, in, w, co, j0, m, ci, src, dst);  // kMaxChunk 16: 8 left
+    return;
+  }
   switch (co) {
     case 8: return columns_fma<8>(out, in, w, co, 0, m, ci, src, dst);
     case 16: return columns_fma<16>(out, in, w, co, 0, m, ci, src, dst);
@@ -66,8 +85,7 @@ void dispatch(float* out, const float* in, const float* w, int64_t m, int64_t ci
     case 56:
       columns_fma<48>(out, in, w, co, 0, m, ci, src, dst);
       return columns_fma<8>(out, in, w, co, 48, m, ci, src, dst);
-    case 64: return columns_fma<64>(out, in, w, co, 0, m, ci, src, dst);
-    default: COMAC_CHECK(false, "pair_fma: output width ", co, " is not one of 8, 16, ..., 64");
+    default: return columns_fma<64>(out, in, w, co, 0, m, ci, src, dst);
   }
 }
 
