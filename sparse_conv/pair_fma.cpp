@@ -17,20 +17,20 @@ void block_fma(float* out, const float* in, const float* w, int64_t ld, int64_t 
   const float* a[P];
   for (int q = 0; q < P; ++q) a[q] = in + src(p + q) * ci;
   float acc[P][CW];
-#pragma GCC unroll 4
+#pragma GCC unroll 8
   for (int q = 0; q < P; ++q)
 #pragma omp simd
     for (int j = 0; j < CW; ++j) acc[q][j] = 0.0f;
   for (int64_t c = 0; c < ci; ++c) {
     const float* wr = w + c * ld + j0;
-#pragma GCC unroll 4
+#pragma GCC unroll 8
     for (int q = 0; q < P; ++q) {
       const float x = a[q][c];
 #pragma omp simd
       for (int j = 0; j < CW; ++j) acc[q][j] += x * wr[j];
     }
   }
-#pragma GCC unroll 4
+#pragma GCC unroll 8
   for (int q = 0; q < P; ++q) {
     float* o = out + dst(p + q) * ld + j0;
 #pragma omp simd
@@ -38,26 +38,27 @@ void block_fma(float* out, const float* in, const float* w, int64_t ld, int64_t 
   }
 }
 
-// Columns [j0, j0 + CW) of every pair: blocks of four pairs, then the last m % 4 one at a time.
+// The widest column chunk and the pairs a block that fit the vector registers: under AVX-512
+// 64 columns x 4 pairs are 16 of its 32 registers; under AVX2, 16 columns x 6 pairs are 12 of
+// 16 (with two W loads and a broadcast); SSE takes 8 columns x 4 pairs (8 registers). Wider
+// chunks spilled (BM_SubmConvWidths, portable build: 1.15-1.3 of the GEMM's time at 32 and 48
+// columns).
+#if defined(__AVX512F__)
+constexpr int kMaxChunk = 64, kPairs = 4;
+#elif defined(__AVX__)
+constexpr int kMaxChunk = 16, kPairs = 6;
+#else
+constexpr int kMaxChunk = 8, kPairs = 4;
+#endif
+
+// Columns [j0, j0 + CW) of every pair: blocks of kPairs pairs, then the rest one at a time.
 template <int CW, class Src, class Dst>
 void columns_fma(float* out, const float* in, const float* w, int64_t ld, int64_t j0, int64_t m, int64_t ci, Src src,
                  Dst dst) {
   int64_t p = 0;
-  for (; p + 4 <= m; p += 4) block_fma<CW, 4>(out, in, w, ld, j0, p, ci, src, dst);
+  for (; p + kPairs <= m; p += kPairs) block_fma<CW, kPairs>(out, in, w, ld, j0, p, ci, src, dst);
   for (; p < m; ++p) block_fma<CW, 1>(out, in, w, ld, j0, p, ci, src, dst);
 }
-
-// The widest column chunk whose four accumulator rows fit the vector registers: 64 columns are
-// 16 of AVX-512's 32 registers, AVX2 and SSE (16 registers) take 16 and 8 columns (8
-// registers). Wider chunks spilled there (BM_SubmConvWidths, portable build: 1.15-1.3 of the
-// GEMM's time at 32 and 48 columns).
-#if defined(__AVX512F__)
-constexpr int kMaxChunk = 64;
-#elif defined(__AVX__)
-constexpr int kMaxChunk = 16;
-#else
-constexpr int kMaxChunk = 8;
-#endif
 
 // Widths that are not a multiple of 16 run as a multiple of 16 and a last 8 columns: a 24- or
 // 40-float accumulator row does not fill whole 16-lane registers, and GCC spills it
@@ -68,7 +69,7 @@ void dispatch(float* out, const float* in, const float* w, int64_t m, int64_t ci
   if constexpr (kMaxChunk < 64) {
     int64_t j0 = 0;
     for (; j0 + kMaxChunk <= co; j0 += kMaxChunk) columns_fma<kMaxChunk>(out, in, w, co, j0, m, ci, src, dst);
-    if (j0 < co) columns_fma<8>(out, in, w, co, j0, m, ci, src, dst);  // kMaxChunk 16: 8 left
+    for (; j0 < co; j0 += 8) columns_fma<8>(out, in, w, co, j0, m, ci, src, dst);
     return;
   }
   switch (co) {
