@@ -35,14 +35,6 @@ struct Tf<4> {
       out[5][k] = 4.0f * d1 - 5.0f * d3 + d5;
     }
   }
-  // One patch: o = A^T m on scalars (for the loops that interleave tiles).
-  static inline void output1(float o[4], const float m[6]) {
-    const float a = m[1] + m[2], b = m[1] - m[2], c = m[3] + m[4], d = m[3] - m[4];
-    o[0] = m[0] + a + c;
-    o[1] = b + 2.0f * d;
-    o[2] = a + 4.0f * c;
-    o[3] = b + 8.0f * d + m[5];
-  }
   // out = A^T in (6 -> 4)
   static void output(float* const out[4], const float* const in[6], int64_t n) {
 #pragma omp simd
@@ -102,10 +94,6 @@ struct Tf<2> {
       out[2][k] = d2 - d1;
       out[3][k] = d1 - d3;
     }
-  }
-  static inline void output1(float o[2], const float m[4]) {
-    o[0] = m[0] + m[1] + m[2];
-    o[1] = m[1] - m[2] - m[3];
   }
   static void output(float* const out[2], const float* const in[4], int64_t n) {
 #pragma omp simd
@@ -304,14 +292,20 @@ void input_transform_block(float* V, int64_t plane_stride, const Planes<const fl
   }
 }
 
-// y rows of one row segment of output channel co from Mb[k][co][k0 + j] (planes plane_stride
-// apart): y = A^T Mb A (+ bias), or y += that when accumulate. Scratch: (M*A + M) * nt floats.
+// Output channel co of the tiles [t0, t1) from Mb[k][co][0 .. nt) (planes plane_stride apart,
+// nt = t1 - t0): y = A^T Mb A (+ bias), or y += that when accumulate. Both 1-D transforms run
+// over the whole block at once (n = nt), along the patch rows into S[i][b][k] and along the
+// columns into O[i][j][k]; then each row segment only stores its tiles' M x M outputs into its
+// image rows (per row, columns j of tile k at k * M + j: an interleaved group). A segment alone
+// is often under 16 tiles. Scratch: (M * A + M * M) * nt floats.
 template <int M>
-void output_transform_segment(float* y_c, const float* Mb, int64_t plane_stride, const Geometry& g, int64_t th,
-                              int64_t tw0, int64_t tw1, float bias, bool accumulate, float* scratch) {
+void output_transform_block(const Planes<float>& y, int64_t co, const float* Mb, int64_t plane_stride,
+                            const Geometry& g, const WinogradTiling& t, int64_t t0, int64_t t1, float bias,
+                            bool accumulate, float* scratch) {
   constexpr int A = Tf<M>::A;
-  const int64_t nt = tw1 - tw0;
-  float* S = scratch;  // S[i][b][k], i < M: transformed along the patch rows
+  const int64_t nt = t1 - t0;
+  float* S = scratch;          // S[i][b][k], i < M: transformed along the patch rows
+  float* O = S + M * A * nt;   // O[i][j][k]: and along the columns
   for (int b = 0; b < A; ++b) {
     const float* in[A];
     float* out[M];
@@ -319,37 +313,36 @@ void output_transform_segment(float* y_c, const float* Mb, int64_t plane_stride,
     for (int i = 0; i < M; ++i) out[i] = S + (i * A + b) * nt;
     Tf<M>::output(out, in, nt);
   }
-  // Tiles [0, kfull) write M whole columns; a last tile past the image's edge is clipped.
-  const int64_t kfull = std::min(nt, g.W / M - tw0);
   for (int i = 0; i < M; ++i) {
-    const int64_t r = th * M + i;
-    if (r >= g.H) break;
-    const float* Si = S + i * A * nt;  // Si[b * nt + k]
-    float* yr = y_c + r * g.W + tw0 * M;  // column j of tile k: yr[k * M + j]
-    if (accumulate) {
-#pragma omp simd
-      for (int64_t k = 0; k < kfull; ++k) {
-        float m[A], o[M];
-        for (int b = 0; b < A; ++b) m[b] = Si[b * nt + k];
-        Tf<M>::output1(o, m);
-        for (int j = 0; j < M; ++j) yr[k * M + j] += o[j];
-      }
-    } else {
-#pragma omp simd
-      for (int64_t k = 0; k < kfull; ++k) {
-        float m[A], o[M];
-        for (int b = 0; b < A; ++b) m[b] = Si[b * nt + k];
-        Tf<M>::output1(o, m);
-        for (int j = 0; j < M; ++j) yr[k * M + j] = o[j] + bias;
-      }
-    }
-    for (int64_t k = std::max<int64_t>(kfull, 0); k < nt; ++k) {  // a tile past the right edge
-      float m[A], o[M];
-      for (int b = 0; b < A; ++b) m[b] = Si[b * nt + k];
-      Tf<M>::output1(o, m);
-      for (int j = 0; j < M && (tw0 + k) * M + j < g.W; ++j) yr[k * M + j] = accumulate ? yr[k * M + j] + o[j] : o[j] + bias;
-    }
+    const float* in[A];
+    float* out[M];
+    for (int b = 0; b < A; ++b) in[b] = S + (i * A + b) * nt;
+    for (int j = 0; j < M; ++j) out[j] = O + (i * M + j) * nt;
+    Tf<M>::output(out, in, nt);
   }
+  for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
+    float* y_c = y.at(n, co);
+    if (!y_c) return;
+    const int64_t ns = tw1 - tw0;
+    // Tiles [0, kfull) write M whole columns; a last tile past the image's edge is clipped.
+    const int64_t kfull = std::clamp<int64_t>(g.W / M - tw0, 0, ns);
+    for (int i = 0; i < M; ++i) {
+      const int64_t r = th * M + i;
+      if (r >= g.H) break;
+      const float* Oi = O + i * M * nt + k0;  // column j of tile k: Oi[j * nt + k]
+      float* yr = y_c + r * g.W + tw0 * M;    // and its place in the row: yr[k * M + j]
+      if (accumulate) {
+        for (int64_t k = 0; k < kfull; ++k)
+          for (int j = 0; j < M; ++j) yr[k * M + j] += Oi[j * nt + k];
+      } else {
+        for (int64_t k = 0; k < kfull; ++k)
+          for (int j = 0; j < M; ++j) yr[k * M + j] = Oi[j * nt + k] + bias;
+      }
+      for (int64_t k = kfull; k < ns; ++k)  // a tile past the right edge
+        for (int j = 0; j < M && (tw0 + k) * M + j < g.W; ++j)
+          yr[k * M + j] = accumulate ? yr[k * M + j] + Oi[j * nt + k] : Oi[j * nt + k] + bias;
+    }
+  });
 }
 
 // W[k][co][k0 + j] = (A dy_t A^T)[k] for the tiles of one row segment of image n, channel co
@@ -511,11 +504,8 @@ void winograd_run(const Planes<float>& y, const Planes<const float>& x, const fl
         gemm(Mb + k * nco * nt, U + (k * g.cout + co0) * g.cin, V + k * g.cin * nt,
              {.M = nco, .N = nt, .K = g.cin, .ldb = nt, .ldc = nt});
     for (int64_t co = 0; co < nco; ++co)
-      for_each_row_segment(t, t0, t1, [&](int64_t n, int64_t th, int64_t tw0, int64_t tw1, int64_t k0) {
-        float* y_c = y.at(n, co0 + co);
-        if (y_c) output_transform_segment<M>(y_c, Mb + co * nt + k0, nco * nt, g, th, tw0, tw1,
-                                    b ? b[co0 + co] : 0.0f, accumulate, scratch);
-      });
+      output_transform_block<M>(y, co0 + co, Mb + co * nt, nco * nt, g, t, t0, t1, b ? b[co0 + co] : 0.0f, accumulate,
+                                scratch);
   }
 }
 
