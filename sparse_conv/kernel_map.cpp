@@ -80,7 +80,11 @@ void clear_out_of_range(int32_t* out, const Coord& p) {
 }
 }  // namespace
 
-void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHashTable& table) {
+// Both builders: pass 1 is fill(i0, i1, nb) for each fixed chunk of sites, which writes
+// nb[i * 13 + h] (the site at half offset h of site i, or -1); the counts per chunk and offset
+// and pass 2 (write_subm_pairs) are shared.
+template <class Fill>
+void build_subm_map_by(SubmMap& map, int64_t n, Fill fill) {
   map.num_sites = n;
   const int64_t chunks = chunks_of(n);
   constexpr int H = kSubmHalf;
@@ -89,15 +93,25 @@ void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHa
   int32_t* nb = arena.alloc<int32_t>(static_cast<size_t>(std::max<int64_t>(n, 1) * H));
   int64_t* counts = arena.alloc<int64_t>(static_cast<size_t>(std::max<int64_t>(chunks, 1) * H));
   int64_t* pos = arena.alloc<int64_t>(static_cast<size_t>(std::max<int64_t>(chunks, 1) * H));
-  int64_t delta[H];
-  for (int h = 0; h < H; ++h) delta[h] = key_delta(subm_dx(h), subm_dy(h), subm_dz(h));
-
-  // Pass 1: look up the half neighbours of every site; count hits per chunk and offset.
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (chunks > 1)
   for (int64_t c = 0; c < chunks; ++c) {
+    const int64_t i0 = c * kSiteChunk, i1 = std::min(n, (c + 1) * kSiteChunk);
+    fill(i0, i1, nb);
     int64_t cnt[H] = {};
-    const int64_t i1 = std::min(n, (c + 1) * kSiteChunk);
-    for (int64_t i = c * kSiteChunk; i < i1; ++i) {
+    for (int64_t i = i0; i < i1; ++i)
+      for (int h = 0; h < H; ++h) cnt[h] += nb[i * H + h] >= 0;
+    for (int h = 0; h < H; ++h) counts[c * H + h] = cnt[h];
+  }
+  write_subm_pairs(map, nb, counts, pos, n);
+}
+
+void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHashTable& table) {
+  constexpr int H = kSubmHalf;
+  int64_t delta[H];
+  for (int h = 0; h < H; ++h) delta[h] = key_delta(subm_dx(h), subm_dy(h), subm_dz(h));
+  // Look up the half neighbours of every site.
+  build_subm_map_by(map, n, [&](int64_t i0, int64_t i1, int32_t* nb) {
+    for (int64_t i = i0; i < i1; ++i) {
       const uint64_t key = keys[i];
       const Coord p = unpack_key(key);
       int32_t* out = nb + i * H;
@@ -105,51 +119,36 @@ void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n, const CoordHa
         uint64_t q[H];
         for (int h = 0; h < H; ++h) q[h] = key + static_cast<uint64_t>(delta[h]);
         table.find_batch(q, out, H);
-      } else {
-        for (int h = 0; h < H; ++h) {
-          const int64_t x = int64_t{p.x} + subm_dx(h), y = int64_t{p.y} + subm_dy(h), z = int64_t{p.z} + subm_dz(h);
-          out[h] = coord_in_range(x) && coord_in_range(y) && coord_in_range(z)
-                       ? table.find(pack_key_unchecked(p.b, static_cast<int32_t>(x), static_cast<int32_t>(y),
-                                                       static_cast<int32_t>(z)))
-                       : -1;  // beyond the packing limits: no site there, never a wrapped one
-        }
+        continue;
       }
-      for (int h = 0; h < H; ++h) cnt[h] += out[h] >= 0;
+      for (int h = 0; h < H; ++h) {
+        const int64_t x = int64_t{p.x} + subm_dx(h), y = int64_t{p.y} + subm_dy(h), z = int64_t{p.z} + subm_dz(h);
+        out[h] = coord_in_range(x) && coord_in_range(y) && coord_in_range(z)
+                     ? table.find(pack_key_unchecked(p.b, static_cast<int32_t>(x), static_cast<int32_t>(y),
+                                                     static_cast<int32_t>(z)))
+                     : -1;  // beyond the packing limits: no site there, never a wrapped one
+      }
     }
-    for (int h = 0; h < H; ++h) counts[c * H + h] = cnt[h];
-  }
-  write_subm_pairs(map, nb, counts, pos, n);
+  });
 }
 
 void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n) {
-  map.num_sites = n;
-  const int64_t chunks = chunks_of(n);
-  constexpr int H = kSubmHalf;
-  Arena& arena = thread_arena();
-  Arena::Scope scope(arena);
-  int32_t* nb = arena.alloc<int32_t>(static_cast<size_t>(std::max<int64_t>(n, 1) * H));
-  int64_t* counts = arena.alloc<int64_t>(static_cast<size_t>(std::max<int64_t>(chunks, 1) * H));
-  int64_t* pos = arena.alloc<int64_t>(static_cast<size_t>(std::max<int64_t>(chunks, 1) * H));
   // The half offsets in five runs of one (dx, dy): h = 3g + dz + 1 for g < 4 (dz = -1, 0, 1),
   // and h = 12 (dx = dy = 0, dz = -1). Keys are signed here: a target may lie below key 0.
   constexpr int G = 5;
   int64_t base[G];
   for (int g = 0; g < G; ++g) base[g] = key_delta(subm_dx(3 * g), subm_dy(3 * g), 0);
   const auto key = [keys](int64_t j) { return static_cast<int64_t>(keys[j]); };
-
-  // Pass 1: for each run, one pointer walks the keys alongside the sites (targets ascend with
-  // the sites), so the up to three neighbours of a run are the keys at and just after it.
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (chunks > 1)
-  for (int64_t c = 0; c < chunks; ++c) {
-    const int64_t i0 = c * kSiteChunk, i1 = std::min(n, (c + 1) * kSiteChunk);
+  // For each run, one pointer walks the keys alongside the sites (targets ascend with the
+  // sites), so the up to three neighbours of a run are the keys at and just after it.
+  build_subm_map_by(map, n, [&](int64_t i0, int64_t i1, int32_t* nb) {
     int64_t j[G];
     for (int g = 0; g < G; ++g) {
       const int64_t first = key(i0) + base[g] - 1;
       j[g] = first < 0 ? 0 : std::lower_bound(keys, keys + n, static_cast<uint64_t>(first)) - keys;
     }
-    int64_t cnt[H] = {};
     for (int64_t i = i0; i < i1; ++i) {
-      int32_t* out = nb + i * H;
+      int32_t* out = nb + i * kSubmHalf;
       for (int g = 0; g < G; ++g) {
         const int64_t t = key(i) + base[g];  // the run's dz = 0 key
         int64_t k = j[g];
@@ -164,11 +163,8 @@ void build_subm_map(SubmMap& map, const uint64_t* keys, int64_t n) {
       }
       const Coord p = unpack_key(keys[i]);
       if (!interior(p)) clear_out_of_range(out, p);
-      for (int h = 0; h < H; ++h) cnt[h] += out[h] >= 0;
     }
-    for (int h = 0; h < H; ++h) counts[c * H + h] = cnt[h];
-  }
-  write_subm_pairs(map, nb, counts, pos, n);
+  });
 }
 
 void build_down_map(DownMap& map, KeyTensor& parent_keys, CoordHashTable& parent_table, const uint64_t* keys,
