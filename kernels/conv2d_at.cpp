@@ -75,19 +75,50 @@ void gather_point(float* dst, const float* xa, const float* xb, int64_t r, int64
   }
 }
 
+// The pre-op over the taps of channels [c0, c1) already gathered raw into a row (KK floats
+// per channel from row[0]): one branch-free pass over contiguous floats with per-tap scale and
+// shift, where the scalar max of the per-tap path compiles to a compare and a branch on
+// SSE2-only builds (mispredicted on ReLU's half-negative inputs). max(v, 0) keeps a NaN.
+void preop_row(float* row, const float* sc, const float* sh, int64_t n) {
+#pragma omp simd
+  for (int64_t j = 0; j < n; ++j) row[j] = std::max(row[j] * sc[j] + sh[j], 0.0f);
+}
+
 // Rows p0 .. p0 + B of the im2col matrix of the points in `order`, channels [c0, c1):
 // cols[i * ld + (c - c0) * KK + tap] for point order[p0 + i]. Per group of kGatherChannels
 // planes, point by point: consecutive points (neighbours in the map, see pixel_order) read the
-// same few lines of those planes while they are still in L1.
+// same few lines of those planes while they are still in L1. With a pre-op, a point whose 3 x 3
+// window lies inside the map is copied raw and the pre-op applied over the block's rows after
+// the copies (its taps are all map values); the others apply it tap by tap (padding stays 0).
 void gather(float* cols, int64_t ld, const float* xa, const float* xb, const int32_t* pixels, const int32_t* order,
             int64_t p0, int64_t B, int64_t c0, int64_t c1, const Geometry& g, const ConvInputPreop& pre) {
   const Conv2dShape& s = g.s;
+  const bool rows_pass = pre.scale && s.Kh == 3 && s.Kw == 3;
+  float tap_scale[kGatherChannels * 9], tap_shift[kGatherChannels * 9];
   for (int64_t g0 = c0; g0 < c1; g0 += kGatherChannels) {
     const int64_t g1 = std::min(c1, g0 + kGatherChannels);
+    const int64_t o0 = std::max(g0, std::min(g1, pre.first));  // channels [o0, g1) take the pre-op
+    const bool pass = rows_pass && o0 < g1;
+    if (pass)
+      for (int64_t c = o0; c < g1; ++c)
+        for (int64_t t = 0; t < 9; ++t)
+          tap_scale[(c - o0) * 9 + t] = pre.scale[c - pre.first], tap_shift[(c - o0) * 9 + t] = pre.shift[c - pre.first];
     for (int64_t i = 0; i < B; ++i) {
-      const int64_t p = order[p0 + i];
-      gather_point(cols + i * ld + (g0 - c0) * g.KK, xa, xb, pixels[2 * p] - s.pad_h, pixels[2 * p + 1] - s.pad_w,
-                   g0, g1, g, pre);
+      const int64_t p = order[p0 + i], r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
+      float* dst = cols + i * ld + (g0 - c0) * g.KK;
+      const bool inside = r >= 0 && q >= 0 && r + 3 <= s.H && q + 3 <= s.W;
+      if (pass && inside) {
+        for (int64_t c = g0; c < g1; ++c)
+          taps_inside<3, 3, false>(dst + (c - g0) * 9, g.plane(xa, xb, c) + r * s.W + q, s.W, 1.0f, 0.0f);
+      } else {
+        gather_point(dst, xa, xb, r, q, g0, g1, g, pre);
+      }
+    }
+    if (!pass) continue;
+    for (int64_t i = 0; i < B; ++i) {
+      const int64_t p = order[p0 + i], r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
+      if (r >= 0 && q >= 0 && r + 3 <= s.H && q + 3 <= s.W)
+        preop_row(cols + i * ld + (o0 - c0) * 9, tap_scale, tap_shift, (g1 - o0) * 9);
     }
   }
 }
