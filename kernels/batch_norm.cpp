@@ -219,7 +219,10 @@ void relu_forward(float* y, const float* x, int64_t n) {
 
 void relu_backward(float* dx, const float* dy, const float* y, int64_t n) {
 #pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (n > 65536)
-  for (int64_t i = 0; i < n; ++i) dx[i] += y[i] > 0.0f ? dy[i] : 0.0f;
+  for (int64_t i = 0; i < n; ++i) {
+    const float d = dy[i];  // read unconditionally, so the select vectorises without masked loads
+    dx[i] += y[i] > 0.0f ? d : 0.0f;
+  }
 }
 
 }  // namespace comac::kernels

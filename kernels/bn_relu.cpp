@@ -80,13 +80,21 @@ inline bool positive(const float* y, const float* x, int64_t i, float ps, float 
   if constexpr (kFromX) return x[i] * ps + pt > 0.0f;
   else return y[i] > 0.0f;
 }
+// dy where the output was positive, else 0. dy is read unconditionally: a load under the
+// condition is control flow that SSE2 cannot if-convert (no masked loads), and the loop would
+// stay scalar with a mispredicted branch per element.
+template <bool kFromX>
+inline float relu_grad(const float* dy, const float* y, const float* x, int64_t i, float ps, float pt) {
+  const float d = dy[i];
+  return positive<kFromX>(y, x, i, ps, pt) ? d : 0.0f;
+}
 
 // Sums of g = dy [y > 0] and g * xhat over one plane.
 template <bool kFromX>
 void grad_sums(double& s1, double& s2, const float* dy, const float* y, const float* x, int64_t n, float mean,
                float invstd, float ps, float pt) {
 #define COMAC_LANE(i, u, v)                                           \
-  u = positive<kFromX>(y, x, i, ps, pt) ? dy[i] : 0.0f;               \
+  u = relu_grad<kFromX>(dy, y, x, i, ps, pt);               \
   v = u * ((x[i] - mean) * invstd)
   COMAC_BN_PLANE_SUMS(s1, s2, n, COMAC_LANE)
 #undef COMAC_LANE
@@ -98,19 +106,19 @@ void grad_apply(float* dx, float* dr, const float* dy, const float* y, const flo
   if (dx == dy) {  // in place: dy's buffer becomes dx (overwritten, not accumulated)
 #pragma omp simd
     for (int64_t i = 0; i < n; ++i) {
-      const float g = positive<kFromX>(y, x, i, ps, pt) ? dy[i] : 0.0f;
+      const float g = relu_grad<kFromX>(dy, y, x, i, ps, pt);
       dx[i] = k * (g - a - (x[i] - mean) * invstd * b);
     }
   } else if (dx) {
 #pragma omp simd
     for (int64_t i = 0; i < n; ++i) {
-      const float g = positive<kFromX>(y, x, i, ps, pt) ? dy[i] : 0.0f;
+      const float g = relu_grad<kFromX>(dy, y, x, i, ps, pt);
       dx[i] += k * (g - a - (x[i] - mean) * invstd * b);
     }
   }
   if (dr) {
 #pragma omp simd
-    for (int64_t i = 0; i < n; ++i) dr[i] += positive<kFromX>(y, x, i, ps, pt) ? dy[i] : 0.0f;
+    for (int64_t i = 0; i < n; ++i) dr[i] += relu_grad<kFromX>(dy, y, x, i, ps, pt);
   }
 }
 
@@ -139,7 +147,7 @@ void backward_impl(float* dx, float* dr, float* dgamma, float* dbeta, const floa
     for (int64_t row = 0; row < d.outer; ++row)
       for (int64_t c = 0; c < C; ++c) {
         const int64_t i = row * C + c;
-        const double g = positive<kFromX>(y, x, i, ps(c), pt(c)) ? dy[i] : 0.0f;
+        const double g = relu_grad<kFromX>(dy, y, x, i, ps(c), pt(c));
         s[c] += g;
         s[C + c] += g * ((static_cast<double>(x[i]) - mean[c]) * invstd[c]);
       }
