@@ -13,11 +13,19 @@
 namespace comac::kernels {
 
 namespace {
-// Auto takes Winograd F(4x4, 3x3) for 3x3 stride-1 pad-1 convs with at least 1024 output
-// pixels and 16 channels each way (forward, input and weight gradients): bench_winograd has it
-// 1.7-2.5x faster than im2col on every such layer of UNetResNet34, and about even or slower on
-// the 20x30 and 10x15 maps of the narrow net.
-constexpr int64_t kWinogradMinPixels = 1024, kWinogradMinChannels = 16;
+// Auto takes Winograd F(4x4, 3x3) for 3x3 stride-1 pad-1 convs with 16 channels each way and
+// at least kWinogradMinPixels output pixels (forward, input and weight gradients): bench_winograd
+// has it 1.7-2.5x faster than im2col on every layer of UNetResNet34. On the narrow net's small
+// maps (16x24 .. 20x32) it depends on how fast the GEMM is: under AVX-512 the im2col GEMM is
+// about even with it in the forward (0.95-1.2x its time), so those stay im2col; with 32- or
+// 16-byte vectors Winograd takes 0.5-0.85 of im2col's time there in all three passes (AVX2,
+// portable), and the whole embedded frame 0.965 of its time (portable, BM_ComacFrame).
+#if defined(__AVX512F__)
+constexpr int64_t kWinogradMinPixels = 1024;
+#else
+constexpr int64_t kWinogradMinPixels = 384;
+#endif
+constexpr int64_t kWinogradMinChannels = 16;
 
 bool is_winograd(ConvAlgo a) { return a == ConvAlgo::Winograd4 || a == ConvAlgo::Winograd2; }
 int tile_of(ConvAlgo a) { return a == ConvAlgo::Winograd4 ? 4 : 2; }
@@ -92,6 +100,8 @@ ConvAlgo conv2d_auto_algo(const Conv2dShape& s, const ConvInput& in) {
     return ConvAlgo::Winograd4;
   return ConvAlgo::Im2col;
 }
+
+int64_t conv2d_winograd_min_pixels() { return kWinogradMinPixels; }
 
 bool conv2d_algo_applies(ConvAlgo algo, const Conv2dShape& s, const ConvInput& in) {
   return !is_winograd(algo) || (winograd_applicable(s) && !in.pixels);

@@ -18,8 +18,9 @@
 //   Winograd4  F(4x4, 3x3), Winograd2 F(2x2, 3x3) (kernels/winograd.h): 3x3, stride 1,
 //              padding 1, whole maps; reads the parts and applies the pre-op in place.
 //   Reference  direct loops, double accumulation (the tests' oracle).
-//   Auto       Winograd4 for 3x3 stride-1 pad-1 convs with at least 1024 output pixels and 16
-//              channels each way, else Im2col (conv2d_auto_algo says which).
+//   Auto       Winograd4 for 3x3 stride-1 pad-1 convs with at least conv2d_winograd_min_pixels()
+//              output pixels (1024 under AVX-512, else 384) and 16 channels each way, else
+//              Im2col (conv2d_auto_algo says which).
 #pragma once
 #include <cstdint>
 #include <optional>
@@ -69,6 +70,8 @@ void conv2d_backward_weight(float* dw, float* db, const float* dy, const ConvInp
 
 // The algorithm Auto runs for this shape and input (never Auto).
 ConvAlgo conv2d_auto_algo(const Conv2dShape& s, const ConvInput& in);
+// Auto's pixel threshold for Winograd4 in this build (N * H * W of the output).
+int64_t conv2d_winograd_min_pixels();
 // Whether algo can run this shape and input (Winograd: 3x3 stride-1 pad-1, no pixel list).
 bool conv2d_algo_applies(ConvAlgo algo, const Conv2dShape& s, const ConvInput& in);
 // Throws comac::Error naming the shape (conv2d_check) or the input (split, pre-op, pixel

@@ -31,6 +31,9 @@ const std::vector<Layer> kLayers = {
     // the narrow embedded variant (widths 16..128, one block per stage) at 160x240
     {16, 16, 80, 120, 2},   {32, 32, 40, 60, 1},    {64, 64, 20, 30, 1},    {128, 128, 10, 15, 1},
     {32, 16, 160, 240, 1},  {32, 16, 80, 120, 1},   {64, 32, 40, 60, 1},    {128, 64, 20, 30, 1},
+    // its small maps at the teacher views' resolutions (128x192 and 80x128)
+    {64, 64, 16, 24, 1},    {128, 128, 8, 12, 1},   {128, 64, 16, 24, 1},   {64, 64, 10, 16, 1},
+    {128, 128, 5, 8, 1},    {128, 64, 10, 16, 1},   {64, 32, 20, 32, 1},    {32, 32, 20, 32, 1},
 };
 
 // The benchmark's algo index (0 im2col, 2 wino2, 4 wino4) as the kernels' ConvAlgo.

@@ -159,7 +159,7 @@ TEST(ConvFamily, WinogradBlockingEdges) {
   }
   EXPECT_TRUE(saw_multi_block && saw_mid_row && saw_co_split && saw_groups)
       << "the cases no longer reach the blocking edges";
-  EXPECT_EQ(auto_winograd, 4);
+  EXPECT_EQ(auto_winograd, conv2d_winograd_min_pixels() <= 570 ? 5 : 4);  // 1x19x30 is the small one
 }
 
 // Pixel lists: more than one 64-point block, channel chunks of 16 with one straddling the
@@ -177,7 +177,7 @@ TEST(ConvFamily, PixelListEdges) {
   for (const ConvCase& c : cases) EXPECT_EQ(check_conv(c, rng, true), 3);  // auto, im2col, reference
 }
 
-// Auto: Winograd4 from 1024 output pixels and 16 channels each way at 3x3 stride 1 pad 1,
+// Auto: Winograd4 from conv2d_winograd_min_pixels() output pixels and 16 channels each way at 3x3 stride 1 pad 1,
 // otherwise (and always with a pixel list) im2col.
 // The pixel-list kernels' point order (two counting sorts) against a comparison sort by
 // (row, column, index): maps taller than wide and wider than tall, many repeated pixels (a
@@ -205,7 +205,11 @@ TEST(ConvFamily, AutoTakesWinogradForLargeThreeByThreeConvsOnly) {
   const int32_t px[2] = {0, 0};
   EXPECT_EQ(conv2d_auto_algo(shape3x3(1, 16, 16, 32, 32), {}), ConvAlgo::Winograd4);
   EXPECT_EQ(conv2d_auto_algo(shape3x3(4, 16, 16, 16, 16), {}), ConvAlgo::Winograd4);  // pixels over the batch
-  EXPECT_EQ(conv2d_auto_algo(shape3x3(1, 16, 16, 31, 33), {}), ConvAlgo::Im2col);     // 1023 pixels
+  const int64_t P = conv2d_winograd_min_pixels();
+  EXPECT_TRUE(P == 384 || P == 1024) << P;  // kernels/conv2d.h: 1024 under AVX-512, else 384
+  EXPECT_EQ(conv2d_auto_algo(shape3x3(1, 16, 16, 1, P - 1), {}), ConvAlgo::Im2col);
+  EXPECT_EQ(conv2d_auto_algo(shape3x3(1, 16, 16, 1, P), {}), ConvAlgo::Winograd4);
+  EXPECT_EQ(conv2d_auto_algo(shape3x3(1, 16, 16, 16, 24), {}), P == 384 ? ConvAlgo::Winograd4 : ConvAlgo::Im2col);
   EXPECT_EQ(conv2d_auto_algo(shape3x3(1, 15, 16, 40, 40), {}), ConvAlgo::Im2col);
   EXPECT_EQ(conv2d_auto_algo(shape3x3(1, 16, 15, 40, 40), {}), ConvAlgo::Im2col);
   EXPECT_EQ(conv2d_auto_algo(make(1, 16, 40, 40, 16, 3, 2, 1), {}), ConvAlgo::Im2col);
