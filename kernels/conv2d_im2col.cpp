@@ -76,8 +76,7 @@ void conv2d_forward_im2col(float* y, const float* x, const float* w, const float
   const Conv2dTiling t = conv2d_tiling(s);
   const int64_t HoWo = s.Ho() * s.Wo(), ckk = s.Ci * s.Kh * s.Kw;
   const int64_t co_blocks = ceil_div(s.Co, t.co_block), items = s.N * t.bands * co_blocks;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
-  for (int64_t it = 0; it < items; ++it) {
+  for_each_item(items, [&](int64_t it) {
     const int64_t cb = it % co_blocks, nb = it / co_blocks;
     const Band bd = band_of(s, t, nb / t.bands, nb % t.bands);
     const int64_t P = bd.pixels(s.Wo()), co0 = cb * t.co_block, nco = std::min(t.co_block, s.Co - co0);
@@ -92,7 +91,7 @@ void conv2d_forward_im2col(float* y, const float* x, const float* w, const float
     if (b)
       for (int64_t co = 0; co < nco; ++co) std::fill(yb + co * HoWo, yb + co * HoWo + P, b[co0 + co]);
     gemm(yb, w + co0 * ckk, col, {.M = nco, .N = P, .K = ckk, .beta = b ? 1.0f : 0.0f, .ldb = ld, .ldc = HoWo});
-  }
+  });
 }
 
 // Input gradient: per (image, band, block of input channels), dcol[nci*Kh*Kw, P] = w^T * dy_band,
@@ -108,8 +107,7 @@ void conv2d_backward_input_im2col(float* dx, const float* dy, const float* w, co
   for (int phase = 0; phase < 2; ++phase) {
     const int64_t bands = pointwise ? t.bands : (t.bands - phase + 1) / 2;  // bands of this parity
     const int64_t items = s.N * bands * ci_blocks;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
-    for (int64_t it = 0; it < items; ++it) {
+    for_each_item(items, [&](int64_t it) {
       const int64_t cb = it % ci_blocks, nb = it / ci_blocks;
       const int64_t band = pointwise ? nb % bands : 2 * (nb % bands) + phase;
       const Band bd = band_of(s, t, nb / bands, band);
@@ -119,14 +117,14 @@ void conv2d_backward_input_im2col(float* dx, const float* dy, const float* w, co
       if (pointwise) {
         gemm(dx_n + ci0 * HW + bd.oh0 * s.W, w + ci0, dyb,
              {.M = nci, .N = P, .K = s.Co, .trans_a = true, .beta = 1.0f, .lda = ckk, .ldb = HoWo, .ldc = HW});
-        continue;
+        return;
       }
       Arena& arena = thread_arena();
       Arena::Scope scope(arena);
       float* dcol = arena.alloc<float>(static_cast<size_t>(nci * kk * P));
       gemm(dcol, w + ci0 * kk, dyb, {.M = nci * kk, .N = P, .K = s.Co, .trans_a = true, .lda = ckk, .ldb = HoWo});
       col2im_band(dx_n, dcol, s, bd.oh0, bd.oh1, ci0, nci);
-    }
+    });
     if (pointwise) break;
   }
 }
@@ -143,8 +141,7 @@ void conv2d_backward_weight_im2col(float* dw, float* db, const float* dy, const 
   Arena& arena = thread_arena();
   Arena::Scope outer(arena);
   float* partial = G > 1 ? arena.alloc<float>(static_cast<size_t>(G * wsize)) : nullptr;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
-  for (int64_t it = 0; it < G * co_blocks; ++it) {
+  for_each_item(G * co_blocks, [&](int64_t it) {
     const int64_t g = it / co_blocks, cb = it % co_blocks;
     const int64_t co0 = cb * t.co_block, nco = std::min(t.co_block, s.Co - co0);
     float* dst = (G > 1 ? partial + g * wsize : dw) + co0 * ckk;
@@ -161,7 +158,7 @@ void conv2d_backward_weight_im2col(float* dw, float* db, const float* dy, const 
       gemm(dst, dyb, col, {.M = nco, .N = ckk, .K = P, .trans_b = true, .beta = beta, .lda = HoWo, .ldb = ld});
       beta = 1.0f;
     }
-  }
+  });
   if (G > 1) add_partials_in_order(dw, partial, G, wsize);
   if (db) add_channel_sums(db, dy, s.N, s.Co, HoWo);
 }

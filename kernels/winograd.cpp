@@ -443,8 +443,7 @@ void winograd_weight_grad_run(float* dw, const float* dy, const Planes<const flo
   Arena::Scope outer(arena);
   float* dU = arena.alloc<float>(static_cast<size_t>(t.groups * AA * count));  // [group][k][co][ci]
   const int64_t scratch_floats = std::max((AA + A) * t.tiles_w + 64, input_block_scratch<M>(t.tile_block));
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(dynamic, 1)
-  for (int64_t it = 0; it < t.groups * co_blocks; ++it) {
+  for_each_item(t.groups * co_blocks, [&](int64_t it) {
     const int64_t gr = it / co_blocks, cb = it % co_blocks;
     const int64_t co0 = cb * t.co_block, nco = std::min(t.co_block, s.Co - co0);
     float* part = dU + gr * AA * count;
@@ -467,7 +466,7 @@ void winograd_weight_grad_run(float* dw, const float* dy, const Planes<const flo
              {.M = nco, .N = s.Ci, .K = nt, .trans_b = true, .beta = first ? 0.0f : 1.0f, .lda = nt, .ldb = nt,
               .ldc = s.Ci});
     }
-  }
+  });
   filter_adjoint_transform<M>(dw, dU, t.groups, count);
 }
 
