@@ -77,11 +77,20 @@ void pool_row(float* y, int32_t* am, const float* x, int64_t r0, int64_t r1, con
   for (int64_t phi = 0; phi < sw; ++phi) {
     float* pv = s.pv + phi * L;
     int32_t* pk = s.pk + phi * L;
-    for (int64_t j = 0; j < L; ++j) {
-      const int64_t c = sw * (j - s.off) + phi;
-      const bool in = c >= 0 && c < W;
-      pv[j] = in ? cm[c] : -INFINITY;
-      if (am) pk[j] = in ? static_cast<int32_t>(ar[c] * W + c) : INT32_MAX;
+    // Slots [j0, j1) hold columns phi, phi + sw, ...; the rest is padding. Three plain loops
+    // (a select per slot on a conditional load stays a branch on SSE2).
+    const int64_t j0 = std::min<int64_t>(s.off, L);
+    const int64_t j1 = std::clamp<int64_t>(s.off + (W - phi + sw - 1) / sw, j0, L);
+    for (int64_t j = 0; j < j0; ++j) pv[j] = -INFINITY;
+    for (int64_t j = j0; j < j1; ++j) pv[j] = cm[sw * (j - s.off) + phi];
+    for (int64_t j = j1; j < L; ++j) pv[j] = -INFINITY;
+    if (am) {
+      for (int64_t j = 0; j < j0; ++j) pk[j] = INT32_MAX;
+      for (int64_t j = j0; j < j1; ++j) {
+        const int64_t c = sw * (j - s.off) + phi;
+        pk[j] = static_cast<int32_t>(ar[c] * W + c);
+      }
+      for (int64_t j = j1; j < L; ++j) pk[j] = INT32_MAX;
     }
   }
   float* m = s.m;
@@ -104,7 +113,8 @@ void pool_row(float* y, int32_t* am, const float* x, int64_t r0, int64_t r1, con
     for (int64_t ow = 0; ow < Wo; ++ow) {
       const bool mnan = m[ow] != m[ow];
       const bool match = (pv[ow] == m[ow]) | (mnan & (pv[ow] != pv[ow]));
-      const int32_t key = match ? pk[ow] : INT32_MAX;
+      const int32_t k_ow = pk[ow];
+      const int32_t key = match ? k_ow : INT32_MAX;
       best[ow] = key < best[ow] ? key : best[ow];
     }
   }
