@@ -94,12 +94,19 @@ void batch_norm_apply(float* y, const float* x, const float* mean, const float* 
   const int64_t C = d.channels;
   const int64_t planes = d.outer * C;
   if (d.inner == 1) {
+    // Per-channel scale and shift first: the null tests of gamma and beta inside the row loop
+    // were control flow that kept it scalar on SSE2 (the same arithmetic either way).
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    float* sc = arena.alloc<float>(static_cast<size_t>(C));
+    float* bt = arena.alloc<float>(static_cast<size_t>(C));
+    for (int64_t c = 0; c < C; ++c) {
+      sc[c] = invstd[c] * (gamma ? gamma[c] : 1.0f);
+      bt[c] = beta ? beta[c] : 0.0f;
+    }
 #pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
     for (int64_t r = 0; r < d.outer; ++r)
-      for (int64_t c = 0; c < C; ++c) {
-        float s = invstd[c] * (gamma ? gamma[c] : 1.0f);
-        y[r * C + c] = (x[r * C + c] - mean[c]) * s + (beta ? beta[c] : 0.0f);
-      }
+      for (int64_t c = 0; c < C; ++c) y[r * C + c] = (x[r * C + c] - mean[c]) * sc[c] + bt[c];
     return;
   }
 #pragma omp parallel for num_threads(comac::threads_for(d.count() * d.channels)) schedule(static)
