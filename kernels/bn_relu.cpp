@@ -94,7 +94,7 @@ template <bool kFromX>
 void grad_sums(double& s1, double& s2, const float* dy, const float* y, const float* x, int64_t n, float mean,
                float invstd, float ps, float pt) {
 #define COMAC_LANE(i, u, v)                                           \
-  u = relu_grad<kFromX>(dy, y, x, i, ps, pt);               \
+  u = relu_grad<kFromX>(dy, y, x, i, ps, pt);                         \
   v = u * ((x[i] - mean) * invstd)
   COMAC_BN_PLANE_SUMS(s1, s2, n, COMAC_LANE)
 #undef COMAC_LANE

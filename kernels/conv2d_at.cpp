@@ -103,10 +103,16 @@ void gather(float* cols, int64_t ld, const float* xa, const float* xb, const int
       for (int64_t c = o0; c < g1; ++c)
         for (int64_t t = 0; t < 9; ++t)
           tap_scale[(c - o0) * 9 + t] = pre.scale[c - pre.first], tap_shift[(c - o0) * 9 + t] = pre.shift[c - pre.first];
+    // The window's top-left (r, q) of block point i, and whether its 3 x 3 window is inside.
+    auto corner = [&](int64_t i, int64_t& r, int64_t& q) {
+      const int64_t p = order[p0 + i];
+      r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
+      return r >= 0 && q >= 0 && r + 3 <= s.H && q + 3 <= s.W;
+    };
     for (int64_t i = 0; i < B; ++i) {
-      const int64_t p = order[p0 + i], r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
+      int64_t r, q;
+      const bool inside = corner(i, r, q);
       float* dst = cols + i * ld + (g0 - c0) * g.KK;
-      const bool inside = r >= 0 && q >= 0 && r + 3 <= s.H && q + 3 <= s.W;
       if (pass && inside) {
         for (int64_t c = g0; c < g1; ++c)
           taps_inside<3, 3, false>(dst + (c - g0) * 9, g.plane(xa, xb, c) + r * s.W + q, s.W, 1.0f, 0.0f);
@@ -116,9 +122,8 @@ void gather(float* cols, int64_t ld, const float* xa, const float* xb, const int
     }
     if (!pass) continue;
     for (int64_t i = 0; i < B; ++i) {
-      const int64_t p = order[p0 + i], r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
-      if (r >= 0 && q >= 0 && r + 3 <= s.H && q + 3 <= s.W)
-        preop_row(cols + i * ld + (o0 - c0) * 9, tap_scale, tap_shift, (g1 - o0) * 9);
+      int64_t r, q;
+      if (corner(i, r, q)) preop_row(cols + i * ld + (o0 - c0) * 9, tap_scale, tap_shift, (g1 - o0) * 9);
     }
   }
 }

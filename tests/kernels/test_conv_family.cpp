@@ -163,7 +163,8 @@ TEST(ConvFamily, WinogradBlockingEdges) {
 }
 
 // Pixel lists: more than one 64-point block, channel chunks of 16 with one straddling the
-// split, no head, the pre-op on and off, 1x1 and 3x3, an empty list; at 1 and 2 threads.
+// split, no head, the pre-op on and off (also from mid-group), 1x1 and 3x3, an empty list; at 1
+// and 2 threads.
 TEST(ConvFamily, PixelListEdges) {
   Rng rng(11);
   const std::vector<ConvCase> cases = {
@@ -173,6 +174,9 @@ TEST(ConvFamily, PixelListEdges) {
       {.s = make(1, 10, 8, 7, 5, 1, 1, 0), .head = 4, .preop = false, .pixels = 30},
       {.s = shape3x3(1, 56, 24, 30, 41), .head = 16, .preop = true, .pixels = 1500},
       {.s = shape3x3(1, 6, 4, 5, 5), .head = 2, .preop = true, .pixels = 0},
+      // the pre-op starting inside a gather group of 8 channels (head 5), on a small map where
+      // many points' windows cross the border and take the tap-by-tap path
+      {.s = shape3x3(1, 20, 12, 11, 13), .head = 5, .preop = true, .pixels = 200},
   };
   for (const ConvCase& c : cases) EXPECT_EQ(check_conv(c, rng, true), 3);  // auto, im2col, reference
 }
