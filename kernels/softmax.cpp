@@ -5,6 +5,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "kernels/fast_exp.h"
 #include "tensor/arena.h"
 #include "tensor/error.h"
 #include "tensor/threads.h"
@@ -14,23 +15,62 @@ namespace comac::kernels {
 namespace {
 // Below this many elements of work a parallel region costs more than it saves.
 constexpr int64_t kParallelMin = 32768;
-}  // namespace
-
-namespace {
 constexpr int64_t kRowChunk = 256;  // rows per partial sum of a loss reduction
+constexpr int64_t kExpRows = 64;    // rows per block of exps: [64, C] stays in L1
 
-// Max and log-sum-exp offset of one row. A NaN anywhere makes logsum NaN: either it is the
-// first element (max NaN) or exp(NaN - max) poisons the sum.
-inline void row_stats(const float* z, int64_t C, float& m, float& logsum) {
-  m = z[0];
-  for (int64_t c = 1; c < C; ++c) m = z[c] > m ? z[c] : m;
-  float s = 0.0f;
-  for (int64_t c = 0; c < C; ++c) s += std::exp(z[c] - m);
-  logsum = std::log(s);
+// The exps go one flat loop over a block of rows: fast_exp vectorises across the rows (std::exp
+// is a libm call per element), and a row of C classes alone is too short a loop.
+
+// e [rows, C] = exp(z - max of its row), the maxima into m. A NaN anywhere in a row makes
+// its sum NaN: either it is the first element (max NaN) or exp(NaN - max) is NaN.
+void shifted_exp_rows(float* __restrict e, float* __restrict m, const float* __restrict z, int64_t rows, int64_t C) {
+  for (int64_t i = 0; i < rows; ++i) {
+    const float* zr = z + i * C;
+    float mi = zr[0];
+    for (int64_t c = 1; c < C; ++c) mi = zr[c] > mi ? zr[c] : mi;
+    m[i] = mi;
+    for (int64_t c = 0; c < C; ++c) e[i * C + c] = zr[c] - mi;
+  }
+  for (int64_t j = 0; j < rows * C; ++j) e[j] = fast_exp(e[j]);
 }
 
 // log softmax of element c of a row with stats (m, logsum).
 inline float log_p(float zc, float m, float logsum) { return (zc - m) - logsum; }
+
+// Row statistics (stats [rows, 2]: max, log-sum-exp offset) of rows <= kExpRows; e scratch.
+void row_stats_block(float* stats, float* e, const float* z, int64_t rows, int64_t C) {
+  float m[kExpRows];
+  shifted_exp_rows(e, m, z, rows, C);
+  for (int64_t i = 0; i < rows; ++i) {
+    float s = 0.0f;
+    for (int64_t c = 0; c < C; ++c) s += e[i * C + c];
+    stats[2 * i] = m[i];
+    stats[2 * i + 1] = std::log(s);
+  }
+}
+
+// e [rows, C] = softmax from the row statistics, exp(log p).
+void probs_from_stats(float* __restrict e, const float* __restrict z, const float* __restrict stats, int64_t rows,
+                      int64_t C) {
+  for (int64_t i = 0; i < rows; ++i)
+    for (int64_t c = 0; c < C; ++c) e[i * C + c] = log_p(z[i * C + c], stats[2 * i], stats[2 * i + 1]);
+  for (int64_t j = 0; j < rows * C; ++j) e[j] = fast_exp(e[j]);
+}
+
+// fn(i0, rows, e) over the blocks of kExpRows rows of [N, C], side by side above kParallelMin
+// elements; e is the block's [kExpRows, C] scratch.
+template <class Fn>
+void for_row_blocks(int64_t N, int64_t C, Fn fn) {
+  const int64_t blocks = (N + kExpRows - 1) / kExpRows;
+#pragma omp parallel num_threads(comac::num_threads()) if (N * C > kParallelMin)
+  {
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    float* e = arena.alloc<float>(static_cast<size_t>(kExpRows * C));
+#pragma omp for schedule(static)
+    for (int64_t b = 0; b < blocks; ++b) fn(b * kExpRows, std::min(kExpRows, N - b * kExpRows), e);
+  }
+}
 
 void check_rows(int64_t N, int64_t C, const char* op) {
   COMAC_CHECK(N >= 0 && C >= 1, op, ": logits [", N, ", ", C, "], expected at least one class");
@@ -56,29 +96,28 @@ void row_through_log_softmax(float* dz, const double* g, const double* ls, int64
     dz[c] += static_cast<float>(acc);
   }
 }
-}  // namespace
 
-namespace {
 // Row softmax with the row sum in Sum: float (the training op: the sum's reciprocal, one
 // multiply per element) or double (one division per element, rounded once).
 template <class Sum>
 void softmax_rows(float* p, const float* z, int64_t N, int64_t C, const char* op) {
   check_rows(N, C, op);
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    const float* zr = z + i * C;
-    float* pr = p + i * C;
-    float m = zr[0];
-    for (int64_t c = 1; c < C; ++c) m = zr[c] > m ? zr[c] : m;
-    Sum s = 0;
-    for (int64_t c = 0; c < C; ++c) s += (pr[c] = std::exp(zr[c] - m));
-    if constexpr (std::is_same_v<Sum, float>) {
-      const float inv = 1.0f / s;
-      for (int64_t c = 0; c < C; ++c) pr[c] *= inv;
-    } else {
-      for (int64_t c = 0; c < C; ++c) pr[c] = static_cast<float>(pr[c] / s);
+  for_row_blocks(N, C, [&](int64_t i0, int64_t rows, float*) {
+    float m[kExpRows];
+    float* pb = p + i0 * C;
+    shifted_exp_rows(pb, m, z + i0 * C, rows, C);
+    for (int64_t i = 0; i < rows; ++i) {
+      float* pr = pb + i * C;
+      Sum s = 0;
+      for (int64_t c = 0; c < C; ++c) s += pr[c];
+      if constexpr (std::is_same_v<Sum, float>) {
+        const float inv = 1.0f / s;
+        for (int64_t c = 0; c < C; ++c) pr[c] *= inv;
+      } else {
+        for (int64_t c = 0; c < C; ++c) pr[c] = static_cast<float>(pr[c] / s);
+      }
     }
-  }
+  });
 }
 }  // namespace
 
@@ -102,22 +141,24 @@ void softmax_backward(float* dz, const float* p, const float* dp, int64_t N, int
 
 void log_softmax_forward(float* ls, const float* z, int64_t N, int64_t C) {
   check_rows(N, C, "log_softmax");
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    float m, lsum;
-    row_stats(z + i * C, C, m, lsum);
-    for (int64_t c = 0; c < C; ++c) ls[i * C + c] = log_p(z[i * C + c], m, lsum);
-  }
+  for_row_blocks(N, C, [&](int64_t i0, int64_t rows, float* e) {
+    float st[2 * kExpRows];
+    row_stats_block(st, e, z + i0 * C, rows, C);
+    for (int64_t i = 0; i < rows; ++i)
+      for (int64_t c = 0; c < C; ++c) ls[(i0 + i) * C + c] = log_p(z[(i0 + i) * C + c], st[2 * i], st[2 * i + 1]);
+  });
 }
 
 void log_softmax_backward(float* dz, const float* ls, const float* dls, int64_t N, int64_t C) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    const float* g = dls + i * C;
-    float s = 0.0f;
-    for (int64_t c = 0; c < C; ++c) s += g[c];
-    for (int64_t c = 0; c < C; ++c) dz[i * C + c] += g[c] - std::exp(ls[i * C + c]) * s;
-  }
+  for_row_blocks(N, C, [&](int64_t i0, int64_t rows, float* e) {
+    for (int64_t j = 0; j < rows * C; ++j) e[j] = fast_exp(ls[i0 * C + j]);
+    for (int64_t i = 0; i < rows; ++i) {
+      const float* g = dls + (i0 + i) * C;
+      float s = 0.0f;
+      for (int64_t c = 0; c < C; ++c) s += g[c];
+      for (int64_t c = 0; c < C; ++c) dz[(i0 + i) * C + c] += g[c] - e[i * C + c] * s;
+    }
+  });
 }
 
 void cross_entropy_forward(float* loss, float* stats, double* total_weight, const float* z, const int32_t* labels,
@@ -135,23 +176,27 @@ void cross_entropy_forward(float* loss, float* stats, double* total_weight, cons
   Arena& arena = thread_arena();
   Arena::Scope scope(arena);
   double* part = arena.alloc<double>(static_cast<size_t>(2 * std::max<int64_t>(chunks, 1)));
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t k = 0; k < chunks; ++k) {
-    double sl = 0.0, sw = 0.0;
-    const int64_t i1 = std::min(N, (k + 1) * kRowChunk);
-    for (int64_t i = k * kRowChunk; i < i1; ++i) {
-      float m, lsum;
-      row_stats(z + i * C, C, m, lsum);
-      stats[2 * i] = m;
-      stats[2 * i + 1] = lsum;
-      const int32_t y = labels[i];
-      if (y == ignore_index) continue;
-      const double w = weights ? weights[y] : 1.0;
-      sl += w * -static_cast<double>(log_p(z[i * C + y], m, lsum));
-      sw += w;
+#pragma omp parallel num_threads(comac::num_threads()) if (N * C > kParallelMin)
+  {
+    Arena& ta = thread_arena();
+    Arena::Scope ts(ta);
+    float* e = ta.alloc<float>(static_cast<size_t>(kExpRows * C));
+#pragma omp for schedule(static)
+    for (int64_t k = 0; k < chunks; ++k) {
+      double sl = 0.0, sw = 0.0;
+      const int64_t i1 = std::min(N, (k + 1) * kRowChunk);
+      for (int64_t i0 = k * kRowChunk; i0 < i1; i0 += kExpRows)
+        row_stats_block(stats + 2 * i0, e, z + i0 * C, std::min(kExpRows, i1 - i0), C);
+      for (int64_t i = k * kRowChunk; i < i1; ++i) {
+        const int32_t y = labels[i];
+        if (y == ignore_index) continue;
+        const double w = weights ? weights[y] : 1.0;
+        sl += w * -static_cast<double>(log_p(z[i * C + y], stats[2 * i], stats[2 * i + 1]));
+        sw += w;
+      }
+      part[2 * k] = sl;
+      part[2 * k + 1] = sw;
     }
-    part[2 * k] = sl;
-    part[2 * k + 1] = sw;
   }
   double sl = 0.0, sw = 0.0;
   for (int64_t k = 0; k < chunks; ++k) {
@@ -167,17 +212,17 @@ void cross_entropy_backward(float* dz, float dloss, const float* z, const float*
                             const float* weights, double total_weight, int64_t N, int64_t C, int32_t ignore_index) {
   if (!(total_weight > 0.0)) return;
   const double scale = static_cast<double>(dloss) / total_weight;
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    const int32_t y = labels[i];
-    if (y == ignore_index) continue;
-    const float coef = static_cast<float>(scale * (weights ? weights[y] : 1.0f));
-    const float m = stats[2 * i], lsum = stats[2 * i + 1];
-    float* dr = dz + i * C;
-    const float* zr = z + i * C;
-    for (int64_t c = 0; c < C; ++c) dr[c] += coef * std::exp(log_p(zr[c], m, lsum));
-    dr[y] -= coef;
-  }
+  for_row_blocks(N, C, [&](int64_t i0, int64_t rows, float* e) {
+    probs_from_stats(e, z + i0 * C, stats + 2 * i0, rows, C);
+    for (int64_t i = 0; i < rows; ++i) {
+      const int32_t y = labels[i0 + i];
+      if (y == ignore_index) continue;
+      const float coef = static_cast<float>(scale * (weights ? weights[y] : 1.0f));
+      float* dr = dz + (i0 + i) * C;
+      for (int64_t c = 0; c < C; ++c) dr[c] += coef * e[i * C + c];
+      dr[y] -= coef;
+    }
+  });
 }
 
 namespace {
@@ -185,16 +230,14 @@ namespace {
 template <class Term>
 void row_loss_forward(float* out, float* stats, const float* z, int64_t N, int64_t C, const char* op, Term term) {
   check_rows(N, C, op);
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    float m, lsum;
-    row_stats(z + i * C, C, m, lsum);
-    stats[2 * i] = m;
-    stats[2 * i + 1] = lsum;
-    float s = 0.0f;
-    for (int64_t c = 0; c < C; ++c) s += term(i * C + c, log_p(z[i * C + c], m, lsum));
-    out[i] = s;
-  }
+  for_row_blocks(N, C, [&](int64_t i0, int64_t rows, float* e) {
+    row_stats_block(stats + 2 * i0, e, z + i0 * C, rows, C);
+    for (int64_t i = i0; i < i0 + rows; ++i) {
+      float s = 0.0f;
+      for (int64_t c = 0; c < C; ++c) s += term(i * C + c, log_p(z[i * C + c], stats[2 * i], stats[2 * i + 1]));
+      out[i] = s;
+    }
+  });
 }
 }  // namespace
 
@@ -204,31 +247,34 @@ void soft_cross_entropy_forward(float* out, float* stats, const float* z, const 
 
 void soft_cross_entropy_backward(float* dz, const float* dout, const float* z, const float* stats, const float* q,
                                  int64_t N, int64_t C) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    const float* qr = q + i * C;
-    float Q = 0.0f;
-    for (int64_t c = 0; c < C; ++c) Q += qr[c];
-    const float m = stats[2 * i], lsum = stats[2 * i + 1], g = dout[i];
-    for (int64_t c = 0; c < C; ++c)
-      dz[i * C + c] += g * (std::exp(log_p(z[i * C + c], m, lsum)) * Q - qr[c]);
-  }
+  for_row_blocks(N, C, [&](int64_t i0, int64_t rows, float* e) {
+    probs_from_stats(e, z + i0 * C, stats + 2 * i0, rows, C);
+    for (int64_t i = 0; i < rows; ++i) {
+      const float* qr = q + (i0 + i) * C;
+      float Q = 0.0f;
+      for (int64_t c = 0; c < C; ++c) Q += qr[c];
+      const float g = dout[i0 + i];
+      for (int64_t c = 0; c < C; ++c) dz[(i0 + i) * C + c] += g * (e[i * C + c] * Q - qr[c]);
+    }
+  });
 }
 
 void entropy_forward(float* out, float* stats, const float* z, int64_t N, int64_t C) {
-  row_loss_forward(out, stats, z, N, C, "entropy", [](int64_t, float l) { return -std::exp(l) * l; });
+  row_loss_forward(out, stats, z, N, C, "entropy", [](int64_t, float l) { return -fast_exp(l) * l; });
 }
 
 void entropy_backward(float* dz, const float* dout, const float* z, const float* stats, const float* h, int64_t N,
                       int64_t C) {
-#pragma omp parallel for num_threads(comac::num_threads()) schedule(static) if (N * C > kParallelMin)
-  for (int64_t i = 0; i < N; ++i) {
-    const float m = stats[2 * i], lsum = stats[2 * i + 1], g = dout[i], hi = h[i];
-    for (int64_t c = 0; c < C; ++c) {
-      const float l = log_p(z[i * C + c], m, lsum);
-      dz[i * C + c] -= g * std::exp(l) * (l + hi);
+  for_row_blocks(N, C, [&](int64_t i0, int64_t rows, float* e) {
+    probs_from_stats(e, z + i0 * C, stats + 2 * i0, rows, C);
+    for (int64_t i = 0; i < rows; ++i) {
+      const float m = stats[2 * (i0 + i)], lsum = stats[2 * (i0 + i) + 1], g = dout[i0 + i], hi = h[i0 + i];
+      for (int64_t c = 0; c < C; ++c) {
+        const float l = log_p(z[(i0 + i) * C + c], m, lsum);
+        dz[(i0 + i) * C + c] -= g * e[i * C + c] * (l + hi);
+      }
     }
-  }
+  });
 }
 
 void kl_div_forward(float* out, float* stats, const float* z, const float* p, int64_t N, int64_t C) {

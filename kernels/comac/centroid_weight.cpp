@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "kernels/fast_exp.h"
 #include "kernels/gemm.h"
 #include "tensor/arena.h"
 #include "tensor/error.h"
@@ -32,14 +33,21 @@ void centroid_weight_forward(float* w, const float* z, const float* centroids, c
     const int64_t r0 = t * kTile, rows = std::min(kTile, n - r0);
     float* logits = arena.alloc<float>(static_cast<size_t>(rows * k));
     gemm(logits, z + r0 * f, centroids, {.M = rows, .N = k, .K = f, .trans_b = true});
+    // Shift each row by its max and scale by 1/T in place, then the exps in one flat loop over
+    // the tile (fast_exp vectorises across rows; a row of K classes is too short a loop).
+    // (x / 1.0f is exact: T = 1 gives the bits of the unscaled softmax)
     for (int64_t i = 0; i < rows; ++i) {
-      const float* l = logits + i * k;
+      float* l = logits + i * k;
       float m = l[0];
       for (int64_t c = 1; c < k; ++c) m = std::max(m, l[c]);
+      for (int64_t c = 0; c < k; ++c) l[c] = (l[c] - m) / temperature;
+    }
+    for (int64_t j = 0; j < rows * k; ++j) logits[j] = fast_exp(logits[j]);
+    for (int64_t i = 0; i < rows; ++i) {
+      const float* e = logits + i * k;
       double s = 0.0;
-      // (x / 1.0f is exact: T = 1 gives the bits of the unscaled softmax)
-      for (int64_t c = 0; c < k; ++c) s += std::exp(static_cast<double>((l[c] - m) / temperature));
-      w[r0 + i] = static_cast<float>(std::exp(static_cast<double>((l[cls[r0 + i]] - m) / temperature)) / s);
+      for (int64_t c = 0; c < k; ++c) s += e[c];
+      w[r0 + i] = static_cast<float>(e[cls[r0 + i]] / s);
     }
   }
 }
