@@ -11,170 +11,155 @@
 namespace comac::kernels {
 
 namespace {
-constexpr int64_t kBlock = 64;    // points per im2col block (its rows stay in L2)
-constexpr int64_t kChunk = 16;    // input channels per backward work item
-constexpr int64_t kGatherChannels = 8;  // planes a gather pass reads for all of a block's points
+constexpr int64_t kBlock = 64;     // distinct pixels per GEMM block (their im2col rows stay in L2)
+constexpr int64_t kBandRows = 16;  // map rows per band: the unit of work and of channels-last scratch
 
 struct Geometry {
   const Conv2dShape& s;
   int64_t ca, KK, K;  // KK = Kh * Kw taps, K = Ci * KK columns
+  int64_t Wp, RW;     // padded width W + Kw - 1; RW = Kw * Ci floats of a window row
+  int64_t xblock;     // map columns per transpose block: 4096 floats of cells (16 KB, in L1)
   explicit Geometry(const Conv2dShape& sh, int64_t split)
-      : s(sh), ca(split), KK(sh.Kh * sh.Kw), K(sh.Ci * sh.Kh * sh.Kw) {}
+      : s(sh), ca(split), KK(sh.Kh * sh.Kw), K(sh.Ci * sh.Kh * sh.Kw), Wp(sh.W + sh.Kw - 1), RW(sh.Kw * sh.Ci),
+        xblock(std::max<int64_t>(8, 4096 / sh.Ci)) {}
   // The input plane of channel c (the pre-op applies to channels >= pre.first).
   const float* plane(const float* xa, const float* xb, int64_t c) const {
     return c < ca ? xa + c * s.H * s.W : xb + (c - ca) * s.H * s.W;
   }
+  int64_t bands() const { return (s.H + kBandRows - 1) / kBandRows; }
 };
 
-// One channel's taps of a point whose window lies inside the map, with the window's size and
-// the pre-op's presence known at compile time: the UNet's last conv is 3 x 3 and gathers
-// 2.4M taps a forward (8.4k points x 288), where the run-time loops cost ~7 cycles a tap.
-template <int64_t Kh, int64_t Kw, bool Op>
-inline void taps_inside(float* dst, const float* src, int64_t W, float sc, float sh) {
-  for (int64_t ky = 0; ky < Kh; ++ky)
-    for (int64_t kx = 0; kx < Kw; ++kx) {
-      const float v = src[ky * W + kx];
-      dst[ky * Kw + kx] = Op ? std::max(v * sc + sh, 0.0f) : v;
-    }
-}
+// The distinct pixels of the points, in map order (conv2d_at_point_order): points on one pixel
+// share its output row and its im2col row (LiDAR points share pixels: a quarter of them at the
+// raw image, over a third in a half-size view). Pixel u is rc[2u], rc[2u + 1]; its points are
+// order[run[u]] .. order[run[u + 1] - 1]; row_start[r] is the first pixel on a row >= r.
+struct Distinct {
+  const int32_t* order;
+  int32_t* run;
+  int32_t* rc;
+  int32_t* row_start;
+  int64_t U;
+};
 
-// One point's taps of channels [c0, c1) into dst (Kh * Kw per channel), zero outside the map;
-// the pre-op applies to the map's values only (the zero padding stays zero).
-void gather_point(float* dst, const float* xa, const float* xb, int64_t r, int64_t q, int64_t c0, int64_t c1,
-                  const Geometry& g, const ConvInputPreop& pre) {
-  const Conv2dShape& s = g.s;
-  const bool inside = r >= 0 && q >= 0 && r + s.Kh <= s.H && q + s.Kw <= s.W;
-  for (int64_t c = c0; c < c1; ++c, dst += g.KK) {
-    const float* x = g.plane(xa, xb, c);
-    const bool op = pre.scale && c >= pre.first;
-    const float sc = op ? pre.scale[c - pre.first] : 1.0f, sh = op ? pre.shift[c - pre.first] : 0.0f;
-    if (inside && s.Kh == 3 && s.Kw == 3) {  // the common case: no bounds to test
-      const float* src = x + r * s.W + q;
-      op ? taps_inside<3, 3, true>(dst, src, s.W, sc, sh) : taps_inside<3, 3, false>(dst, src, s.W, sc, sh);
-      continue;
-    }
-    if (inside) {
-      const float* src = x + r * s.W + q;
-      for (int64_t ky = 0; ky < s.Kh; ++ky)
-        for (int64_t kx = 0; kx < s.Kw; ++kx) {
-          const float v = src[ky * s.W + kx];
-          dst[ky * s.Kw + kx] = op ? std::max(v * sc + sh, 0.0f) : v;
-        }
-      continue;
-    }
-    for (int64_t ky = 0; ky < s.Kh; ++ky)
-      for (int64_t kx = 0; kx < s.Kw; ++kx) {
-        const int64_t y = r + ky, xq = q + kx;
-        float v = 0.0f;
-        if (y >= 0 && y < s.H && xq >= 0 && xq < s.W) {
-          v = x[y * s.W + xq];
-          if (op) v = std::max(v * sc + sh, 0.0f);
-        }
-        dst[ky * s.Kw + kx] = v;
-      }
-  }
-}
-
-// The pre-op over the taps of channels [c0, c1) already gathered raw into a row (KK floats
-// per channel from row[0]): one branch-free pass over contiguous floats with per-tap scale and
-// shift, where the scalar max of the per-tap path compiles to a compare and a branch on
-// SSE2-only builds (mispredicted on ReLU's half-negative inputs). max(v, 0) keeps a NaN.
-void preop_row(float* row, const float* sc, const float* sh, int64_t n) {
-#pragma omp simd
-  for (int64_t j = 0; j < n; ++j) row[j] = std::max(row[j] * sc[j] + sh[j], 0.0f);
-}
-
-// Rows p0 .. p0 + B of the im2col matrix of the points in `order`, channels [c0, c1):
-// cols[i * ld + (c - c0) * KK + tap] for point order[p0 + i]. Per group of kGatherChannels
-// planes, point by point: consecutive points (neighbours in the map, see pixel_order) read the
-// same few lines of those planes while they are still in L1. With a pre-op, a point whose 3 x 3
-// window lies inside the map is copied raw and the pre-op applied over the block's rows after
-// the copies (its taps are all map values); the others apply it tap by tap (padding stays 0).
-void gather(float* cols, int64_t ld, const float* xa, const float* xb, const int32_t* pixels, const int32_t* order,
-            int64_t p0, int64_t B, int64_t c0, int64_t c1, const Geometry& g, const ConvInputPreop& pre) {
-  const Conv2dShape& s = g.s;
-  const bool rows_pass = pre.scale && s.Kh == 3 && s.Kw == 3;
-  float tap_scale[kGatherChannels * 9], tap_shift[kGatherChannels * 9];
-  for (int64_t g0 = c0; g0 < c1; g0 += kGatherChannels) {
-    const int64_t g1 = std::min(c1, g0 + kGatherChannels);
-    const int64_t o0 = std::max(g0, std::min(g1, pre.first));  // channels [o0, g1) take the pre-op
-    const bool pass = rows_pass && o0 < g1;
-    if (pass)
-      for (int64_t c = o0; c < g1; ++c)
-        for (int64_t t = 0; t < 9; ++t)
-          tap_scale[(c - o0) * 9 + t] = pre.scale[c - pre.first], tap_shift[(c - o0) * 9 + t] = pre.shift[c - pre.first];
-    // The window's top-left (r, q) of block point i, and whether its 3 x 3 window is inside.
-    auto corner = [&](int64_t i, int64_t& r, int64_t& q) {
-      const int64_t p = order[p0 + i];
-      r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
-      return r >= 0 && q >= 0 && r + 3 <= s.H && q + 3 <= s.W;
-    };
-    for (int64_t i = 0; i < B; ++i) {
-      int64_t r, q;
-      const bool inside = corner(i, r, q);
-      float* dst = cols + i * ld + (g0 - c0) * g.KK;
-      if (pass && inside) {
-        for (int64_t c = g0; c < g1; ++c)
-          taps_inside<3, 3, false>(dst + (c - g0) * 9, g.plane(xa, xb, c) + r * s.W + q, s.W, 1.0f, 0.0f);
-      } else {
-        gather_point(dst, xa, xb, r, q, g0, g1, g, pre);
-      }
-    }
-    if (!pass) continue;
-    for (int64_t i = 0; i < B; ++i) {
-      int64_t r, q;
-      if (corner(i, r, q)) preop_row(cols + i * ld + (o0 - c0) * 9, tap_scale, tap_shift, (g1 - o0) * 9);
-    }
-  }
-}
-
-// The transpose of gather: planes += the columns of channels [c0, c1).
-void scatter(float* dxa, float* dxb, const float* cols, int64_t ld, const int32_t* pixels, const int32_t* order,
-             int64_t p0, int64_t B, int64_t c0, int64_t c1, const Geometry& g) {
-  const Conv2dShape& s = g.s;
-  for (int64_t i = 0; i < B; ++i) {
-    const int64_t p = order[p0 + i], r = pixels[2 * p] - s.pad_h, q = pixels[2 * p + 1] - s.pad_w;
-    const bool inside = r >= 0 && q >= 0 && r + s.Kh <= s.H && q + s.Kw <= s.W;
-    const float* src = cols + i * ld;
-    for (int64_t c = c0; c < c1; ++c, src += g.KK) {
-      float* dx = c < g.ca ? (dxa ? dxa + c * s.H * s.W : nullptr) : (dxb ? dxb + (c - g.ca) * s.H * s.W : nullptr);
-      if (!dx) continue;
-      if (inside && s.Kh == 3 && s.Kw == 3) {  // the common case, its loops unrolled (same order)
-        float* d = dx + r * s.W + q;
-        for (int64_t ky = 0; ky < 3; ++ky)
-          for (int64_t kx = 0; kx < 3; ++kx) d[ky * s.W + kx] += src[ky * 3 + kx];
-        continue;
-      }
-      for (int64_t ky = 0; ky < s.Kh; ++ky) {
-        const int64_t y = r + ky;
-        if (!inside && (y < 0 || y >= s.H)) continue;
-        for (int64_t kx = 0; kx < s.Kw; ++kx) {
-          const int64_t xq = q + kx;
-          if (inside || (xq >= 0 && xq < s.W)) dx[y * s.W + xq] += src[ky * s.Kw + kx];
-        }
-      }
-    }
-  }
-}
-
-// The points in map order (conv2d_at_point_order) in the caller's arena scratch: consecutive
-// points of a block are neighbours that read the same lines of each input plane, where points
-// in LiDAR scan order or at random would each miss the cache 3 x 3 times per channel.
-const int32_t* pixel_order(const int32_t* pixels, int64_t M, int64_t H, int64_t W, Arena& arena) {
+Distinct distinct_pixels(const int32_t* pixels, int64_t M, int64_t H, int64_t W, Arena& arena) {
+  Distinct d{};
   int32_t* order = arena.alloc<int32_t>(static_cast<size_t>(std::max<int64_t>(M, 1)));
   conv2d_at_point_order(order, pixels, M, H, W);
-  return order;
+  d.order = order;
+  d.run = arena.alloc<int32_t>(static_cast<size_t>(M + 1));
+  d.rc = arena.alloc<int32_t>(static_cast<size_t>(2 * std::max<int64_t>(M, 1)));
+  d.row_start = arena.alloc<int32_t>(static_cast<size_t>(H + 1));
+  for (int64_t i = 0; i < M; ++i) {
+    const int32_t* p = pixels + 2 * order[i];
+    if (d.U > 0 && p[0] == d.rc[2 * d.U - 2] && p[1] == d.rc[2 * d.U - 1]) continue;
+    d.run[d.U] = static_cast<int32_t>(i);
+    d.rc[2 * d.U] = p[0], d.rc[2 * d.U + 1] = p[1];
+    ++d.U;
+  }
+  d.run[d.U] = static_cast<int32_t>(M);
+  int64_t u = 0;
+  for (int64_t r = 0; r <= H; ++r) {
+    while (u < d.U && d.rc[2 * u] < r) ++u;
+    d.row_start[r] = static_cast<int32_t>(u);
+  }
+  return d;
 }
 
-// dy's rows in that order (so that a block's rows are contiguous for its GEMM).
-const float* sorted_rows(const float* dy, const int32_t* order, int64_t M, int64_t Co, Arena& arena) {
-  float* out = arena.alloc<float>(static_cast<size_t>(std::max<int64_t>(M * Co, 1)));
-  for (int64_t i = 0; i < M; ++i) std::memcpy(out + i * Co, dy + order[i] * Co, sizeof(float) * static_cast<size_t>(Co));
+// w [Co, Ci, Kh, Kw] as wt [Co, Kh, Kw, Ci]: the column order of a channels-last window.
+const float* channels_last_weights(const float* w, const Geometry& g, Arena& arena) {
+  const Conv2dShape& s = g.s;
+  float* wt = arena.alloc<float>(static_cast<size_t>(s.Co * g.K));
+  for (int64_t co = 0; co < s.Co; ++co)
+    for (int64_t c = 0; c < s.Ci; ++c)
+      for (int64_t t = 0; t < g.KK; ++t) wt[co * g.K + t * s.Ci + c] = w[(co * s.Ci + c) * g.KK + t];
+  return wt;
+}
+
+// A band of the input channels-last on the zero-padded grid: padded row Y, column X holds the
+// Ci values of input pixel (Y - pad_h, X - pad_w), the pre-op applied (channels >= first), or
+// zeros off the map. The window of the point at pixel (r, q) is padded rows r .. r + Kh - 1 and
+// columns q .. q + Kw - 1: per row RW = Kw * Ci contiguous floats in the order [kx][c], so a
+// point's im2col row is Kh copies, where the planes took Ci * Kh * Kw scattered loads. The band
+// holds padded rows [Y0, Y1).
+struct Band {
+  float* data;
+  int64_t Y0;
+  const Geometry* g;
+  const float* window_row(int32_t r, int32_t q, int64_t ky) const {
+    return data + ((r + ky - Y0) * g->Wp + q) * g->s.Ci;
+  }
+};
+
+Band channels_last_band(const float* xa, const float* xb, const ConvInputPreop& pre, int64_t Y0, int64_t Y1,
+                        const Geometry& g, Arena& arena) {
+  const Conv2dShape& s = g.s;
+  const int64_t Ci = s.Ci, cell_row = g.Wp * Ci;
+  Band band{arena.alloc<float>(static_cast<size_t>((Y1 - Y0) * cell_row)), Y0, &g};
+  for (int64_t Y = Y0; Y < Y1; ++Y) {
+    float* out = band.data + (Y - Y0) * cell_row;
+    const int64_t y = Y - s.pad_h;
+    if (y < 0 || y >= s.H) {
+      std::fill(out, out + cell_row, 0.0f);
+      continue;
+    }
+    // Map columns x in [0, xa1) land on padded columns x + pad_w inside [0, Wp).
+    const int64_t xa0 = 0, xa1 = std::min<int64_t>(s.W, g.Wp - s.pad_w);
+    std::fill(out, out + (xa0 + s.pad_w) * Ci, 0.0f);
+    std::fill(out + (xa1 + s.pad_w) * Ci, out + cell_row, 0.0f);
+    // By blocks of columns whose cells stay in L1 while every plane writes its value into them.
+    for (int64_t xb0 = xa0; xb0 < xa1; xb0 += g.xblock) {
+      const int64_t xb1 = std::min(xa1, xb0 + g.xblock);
+      for (int64_t c = 0; c < Ci; ++c) {
+        const float* src = g.plane(xa, xb, c) + y * s.W;
+        float* dst = out + s.pad_w * Ci + c;
+        for (int64_t x = xb0; x < xb1; ++x) dst[x * Ci] = src[x];
+      }
+    }
+    if (!pre.scale) continue;
+    // max(v, 0) keeps a NaN; contiguous channels, so the pass vectorises
+    const int64_t n = Ci - pre.first;
+    for (int64_t x = xa0; x < xa1; ++x) {
+      float* cell = out + (x + s.pad_w) * Ci + pre.first;
+#pragma omp simd
+      for (int64_t j = 0; j < n; ++j) cell[j] = std::max(cell[j] * pre.scale[j] + pre.shift[j], 0.0f);
+    }
+  }
+  return band;
+}
+
+// Rows [u0, u0 + B) of the im2col matrix of the distinct pixels, columns [k0, k1) of the
+// channels-last order [ky][kx][c], from the band (ld floats a row).
+void gather_rows(float* cols, int64_t ld, const Band& band, const Distinct& d, int64_t u0, int64_t B, int64_t k0,
+                 int64_t k1) {
+  const int64_t RW = band.g->RW;
+  for (int64_t i = 0; i < B; ++i) {
+    const int32_t r = d.rc[2 * (u0 + i)], q = d.rc[2 * (u0 + i) + 1];
+    float* dst = cols + i * ld;
+    for (int64_t k = k0; k < k1;) {
+      const int64_t ky = k / RW, j = k - ky * RW, n = std::min(k1 - k, RW - j);
+      std::memcpy(dst, band.window_row(r, q, ky) + j, sizeof(float) * static_cast<size_t>(n));
+      dst += n, k += n;
+    }
+  }
+}
+
+// The padded rows a band of map rows [r0, r1) reads: [r0, r1 + Kh - 1).
+int64_t band_first_row(int64_t b) { return b * kBandRows; }
+int64_t band_end_row(int64_t b, const Geometry& g) {
+  return std::min(g.s.H, (b + 1) * kBandRows) + g.s.Kh - 1;
+}
+
+// dy summed over each distinct pixel's points, in map order: [U, Co].
+const float* distinct_grad_rows(const float* dy, const Distinct& d, int64_t Co, Arena& arena) {
+  float* out = arena.alloc<float>(static_cast<size_t>(std::max<int64_t>(d.U * Co, 1)));
+  for (int64_t u = 0; u < d.U; ++u) {
+    float* o = out + u * Co;
+    std::memcpy(o, dy + d.order[d.run[u]] * Co, sizeof(float) * static_cast<size_t>(Co));
+    for (int32_t q = d.run[u] + 1; q < d.run[u + 1]; ++q)
+      for (int64_t co = 0; co < Co; ++co) o[co] += dy[d.order[q] * Co + co];
+  }
   return out;
 }
-
-int64_t blocks(int64_t M) { return (M + kBlock - 1) / kBlock; }
-int64_t chunks(int64_t Ci) { return (Ci + kChunk - 1) / kChunk; }
 }  // namespace
 
 // Two stable counting sorts (by column, then by row), O(M + H + W): the order by (row, column,
@@ -212,91 +197,123 @@ void conv2d_at_forward(float* y, const float* xa, const float* xb, int64_t ca, c
   conv2d_at_check(s, ca, pixels, M);
   const Geometry g(s, ca);
   Arena::Scope outer(thread_arena());
-  const int32_t* order = pixel_order(pixels, M, s.H, s.W, thread_arena());
-  // Points on one pixel get one output row: the runs of equal pixels are adjacent in map order
-  // (LiDAR points share pixels: a quarter of them at the raw image, over a third in a half-size
-  // view). run[u] is the first position in `order` of distinct pixel u; rep[u] its point.
-  int32_t* run = thread_arena().alloc<int32_t>(static_cast<size_t>(M + 1));
-  int32_t* rep = thread_arena().alloc<int32_t>(static_cast<size_t>(std::max<int64_t>(M, 1)));
-  int64_t U = 0;
-  for (int64_t i = 0; i < M; ++i) {
-    const int32_t* p = pixels + 2 * order[i];
-    if (i > 0 && p[0] == pixels[2 * order[i - 1]] && p[1] == pixels[2 * order[i - 1] + 1]) continue;
-    run[U] = static_cast<int32_t>(i);
-    rep[U++] = order[i];
-  }
-  run[U] = static_cast<int32_t>(M);
-  const int64_t nb = blocks(U);
-#pragma omp parallel for num_threads(threads_for(U * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
-  for (int64_t blk = 0; blk < nb; ++blk) {
-    const int64_t u0 = blk * kBlock, B = std::min(kBlock, U - u0);
+  const Distinct d = distinct_pixels(pixels, M, s.H, s.W, thread_arena());
+  const float* wt = channels_last_weights(w, g, thread_arena());
+  const int64_t nb = g.bands();
+#pragma omp parallel for num_threads(threads_for(d.U * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
+  for (int64_t band = 0; band < nb; ++band) {
+    const int64_t r0 = band_first_row(band), uA = d.row_start[r0], uB = d.row_start[std::min(s.H, r0 + kBandRows)];
+    if (uA == uB) continue;
     Arena& arena = thread_arena();
     Arena::Scope scope(arena);
-    float* cols = arena.alloc<float>(static_cast<size_t>(B * g.K));
-    float* yb = arena.alloc<float>(static_cast<size_t>(B * s.Co));
-    gather(cols, g.K, xa, xb, pixels, rep, u0, B, 0, s.Ci, g, pre);
-    gemm(yb, cols, w, {.M = B, .N = s.Co, .K = g.K, .trans_b = true});
-    for (int64_t i = 0; i < B; ++i)
-      for (int32_t q = run[u0 + i]; q < run[u0 + i + 1]; ++q) {
-        float* dst = y + order[q] * s.Co;
-        for (int64_t co = 0; co < s.Co; ++co) dst[co] = yb[i * s.Co + co] + (b ? b[co] : 0.0f);
-      }
-  }
-}
-
-namespace {
-// The backward kernels' shared loop: dy's rows in map order (`order`), then per chunk of kChunk input
-// channels (one OpenMP work item, writing only its own planes / weight columns) and per point
-// block: body(c0, c1, n = (c1 - c0) * KK, scratch [kBlock, n], p0, B, dy rows of the block).
-template <class Body>
-void over_chunks_and_blocks(const float* dy, int64_t M, const Conv2dShape& s,
-                            const Geometry& g, const int32_t* order, Body body) {
-  const int64_t nc = chunks(s.Ci), nb = blocks(M);
-  const float* dys = sorted_rows(dy, order, M, s.Co, thread_arena());
-#pragma omp parallel for num_threads(threads_for(M * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
-  for (int64_t ch = 0; ch < nc; ++ch) {
-    const int64_t c0 = ch * kChunk, c1 = std::min(s.Ci, c0 + kChunk), n = (c1 - c0) * g.KK;
-    Arena& arena = thread_arena();
-    Arena::Scope scope(arena);
-    float* scratch = arena.alloc<float>(static_cast<size_t>(kBlock * n));
-    for (int64_t blk = 0; blk < nb; ++blk) {
-      const int64_t p0 = blk * kBlock, B = std::min(kBlock, M - p0);
-      if (!body(c0, c1, n, scratch, p0, B, dys + p0 * s.Co)) break;
+    const Band bd = channels_last_band(xa, xb, pre, r0, band_end_row(band, g), g, arena);
+    float* cols = arena.alloc<float>(static_cast<size_t>(kBlock * g.K));
+    float* yb = arena.alloc<float>(static_cast<size_t>(kBlock * s.Co));
+    for (int64_t u0 = uA; u0 < uB; u0 += kBlock) {
+      const int64_t B = std::min(kBlock, uB - u0);
+      gather_rows(cols, g.K, bd, d, u0, B, 0, g.K);
+      gemm(yb, cols, wt, {.M = B, .N = s.Co, .K = g.K, .trans_b = true});
+      for (int64_t i = 0; i < B; ++i)
+        for (int32_t q = d.run[u0 + i]; q < d.run[u0 + i + 1]; ++q) {
+          float* dst = y + d.order[q] * s.Co;
+          for (int64_t co = 0; co < s.Co; ++co) dst[co] = yb[i * s.Co + co] + (b ? b[co] : 0.0f);
+        }
     }
   }
 }
-}  // namespace
 
+// Per band of map rows y in [y0, y1): the pixels whose windows reach those rows (padded row
+// Y = y + pad_h, so pixel rows Y - Kh + 1 .. Y) get their im2col gradients dcols = dy x wt, which
+// are added row by row into a channels-last row and transposed into the planes. Each band owns
+// its rows of dx; every sum runs in a fixed order (ky, then map order): the same bits at any
+// thread count.
 void conv2d_at_backward_input(float* dxa, float* dxb, int64_t ca, const float* dy, const float* w,
                               const int32_t* pixels, int64_t M, const Conv2dShape& s) {
   conv2d_at_check(s, ca, pixels, M);
+  if (M == 0 || (!dxa && !dxb)) return;
   const Geometry g(s, ca);
   Arena::Scope outer(thread_arena());
-  const int32_t* order = pixel_order(pixels, M, s.H, s.W, thread_arena());
-  over_chunks_and_blocks(dy, M, s, g, order,
-                         [&](int64_t c0, int64_t c1, int64_t n, float* dcols, int64_t p0, int64_t B, const float* dyb) {
-                           if ((c1 <= ca && !dxa) || (c0 >= ca && !dxb)) return false;  // nothing to write
-                           // dcols [B, n] = dy [B, Co] x w[:, c0 .. c1] (w row-major [Co, K])
-                           gemm(dcols, dyb, w + c0 * g.KK, {.M = B, .N = n, .K = s.Co, .ldb = g.K});
-                           scatter(dxa, dxb, dcols, n, pixels, order, p0, B, c0, c1, g);
-                           return true;
-                         });
+  const Distinct d = distinct_pixels(pixels, M, s.H, s.W, thread_arena());
+  const float* wt = channels_last_weights(w, g, thread_arena());
+  const float* dyu = distinct_grad_rows(dy, d, s.Co, thread_arena());
+  const int64_t nb = g.bands(), Ci = s.Ci;
+#pragma omp parallel for num_threads(threads_for(d.U * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
+  for (int64_t band = 0; band < nb; ++band) {
+    const int64_t y0 = band_first_row(band), y1 = std::min(s.H, y0 + kBandRows);
+    const int64_t ra = std::clamp<int64_t>(y0 + s.pad_h - s.Kh + 1, 0, s.H);
+    const int64_t rb = std::clamp<int64_t>(y1 - 1 + s.pad_h + 1, 0, s.H);
+    const int64_t uA = d.row_start[ra], uB = d.row_start[rb];
+    if (uA == uB) continue;
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    float* dcols = arena.alloc<float>(static_cast<size_t>((uB - uA) * g.K));
+    gemm(dcols, dyu + uA * s.Co, wt, {.M = uB - uA, .N = g.K, .K = s.Co});
+    float* row = arena.alloc<float>(static_cast<size_t>(g.Wp * Ci));
+    for (int64_t yy = y0; yy < y1; ++yy) {
+      const int64_t Y = yy + s.pad_h;
+      std::fill(row, row + g.Wp * Ci, 0.0f);
+      bool any = false;
+      for (int64_t ky = 0; ky < s.Kh; ++ky) {
+        const int64_t r = Y - ky;
+        if (r < 0 || r >= s.H) continue;
+        for (int64_t u = d.row_start[r]; u < d.row_start[r + 1]; ++u) {
+          const float* src = dcols + (u - uA) * g.K + ky * g.RW;
+          float* dst = row + d.rc[2 * u + 1] * Ci;
+          for (int64_t j = 0; j < g.RW; ++j) dst[j] += src[j];
+          any = true;
+        }
+      }
+      if (!any) continue;
+      // padded column X = x + pad_w; columns off the map are dropped (zero padding)
+      const int64_t x0 = 0, x1 = std::min<int64_t>(s.W, g.Wp - s.pad_w);
+      for (int64_t xb0 = x0; xb0 < x1; xb0 += g.xblock) {  // by blocks of cells that stay in L1
+        const int64_t xb1 = std::min(x1, xb0 + g.xblock);
+        for (int64_t c = 0; c < Ci; ++c) {
+          float* dx = c < ca ? (dxa ? dxa + c * s.H * s.W : nullptr) : (dxb ? dxb + (c - ca) * s.H * s.W : nullptr);
+          if (!dx) continue;
+          float* drow = dx + yy * s.W;
+          const float* src = row + s.pad_w * Ci + c;
+          for (int64_t x = xb0; x < xb1; ++x) drow[x] += src[x * Ci];
+        }
+      }
+    }
+  }
 }
 
+// Per band of map rows (the pixels on them), a partial dwt [Co, K] = dy^T x im2col rows; the
+// partials are added in band order (the same bits at any thread count), then dw += wt's
+// transpose back to [Co, Ci, Kh, Kw].
 void conv2d_at_backward_weight(float* dw, float* db, const float* dy, const float* xa, const float* xb, int64_t ca,
                                const int32_t* pixels, int64_t M, const Conv2dShape& s, const ConvInputPreop& pre) {
   conv2d_at_check(s, ca, pixels, M);
   const Geometry g(s, ca);
   Arena::Scope outer(thread_arena());
-  const int32_t* order = pixel_order(pixels, M, s.H, s.W, thread_arena());
-  over_chunks_and_blocks(dy, M, s, g, order,
-                         [&](int64_t c0, int64_t c1, int64_t n, float* cols, int64_t p0, int64_t B, const float* dyb) {
-                           gather(cols, n, xa, xb, pixels, order, p0, B, c0, c1, g, pre);
-                           // dw[:, c0 .. c1] [Co, n] += dy^T [Co, B] x cols [B, n]
-                           gemm(dw + c0 * g.KK, dyb, cols,
-                                {.M = s.Co, .N = n, .K = B, .trans_a = true, .beta = 1.0f, .lda = s.Co, .ldc = g.K});
-                           return true;
-                         });
+  const Distinct d = distinct_pixels(pixels, M, s.H, s.W, thread_arena());
+  const float* dyu = distinct_grad_rows(dy, d, s.Co, thread_arena());
+  const int64_t nb = g.bands(), CK = s.Co * g.K;
+  float* part = thread_arena().alloc<float>(static_cast<size_t>(nb * CK));
+#pragma omp parallel for num_threads(threads_for(d.U * g.K * s.Co, 1 << 22)) schedule(dynamic, 1)
+  for (int64_t band = 0; band < nb; ++band) {
+    const int64_t r0 = band_first_row(band), uA = d.row_start[r0], uB = d.row_start[std::min(s.H, r0 + kBandRows)];
+    float* pb = part + band * CK;
+    std::fill(pb, pb + CK, 0.0f);
+    if (uA == uB) continue;
+    Arena& arena = thread_arena();
+    Arena::Scope scope(arena);
+    const Band bd = channels_last_band(xa, xb, pre, r0, band_end_row(band, g), g, arena);
+    float* cols = arena.alloc<float>(static_cast<size_t>(kBlock * g.K));
+    for (int64_t u0 = uA; u0 < uB; u0 += kBlock) {
+      const int64_t B = std::min(kBlock, uB - u0);
+      gather_rows(cols, g.K, bd, d, u0, B, 0, g.K);
+      // pb [Co, K] += dy^T [Co, B] x cols [B, K]
+      gemm(pb, dyu + u0 * s.Co, cols, {.M = s.Co, .N = g.K, .K = B, .trans_a = true, .beta = 1.0f, .lda = s.Co});
+    }
+  }
+  for (int64_t band = 1; band < nb; ++band)
+    for (int64_t i = 0; i < CK; ++i) part[i] += part[band * CK + i];
+  for (int64_t co = 0; co < s.Co; ++co)
+    for (int64_t c = 0; c < s.Ci; ++c)
+      for (int64_t t = 0; t < g.KK; ++t) dw[(co * s.Ci + c) * g.KK + t] += part[co * g.K + t * s.Ci + c];
   if (db)
     for (int64_t m = 0; m < M; ++m)
       for (int64_t co = 0; co < s.Co; ++co) db[co] += dy[m * s.Co + co];

@@ -1,9 +1,10 @@
-// UNetResNet34's last conv (concat of two 64-channel maps -> 64, 3x3, on the padded 304x480
-// map, BN + ReLU folded into the second input) evaluated at M LiDAR-point pixels only
+// The 2D net's last conv evaluated at M LiDAR-point pixels only: net 0 UNetResNet34's (concat
+// of two 64-channel maps -> 64, 3x3, on the padded 304x480 map, BN + ReLU folded into the
+// second input), net 1 the embedded preset's narrow net's (16 + 16 -> 16 on 160x240)
 // (kernels/conv2d.h, a pixel list) against the same conv over the whole map (Auto: Winograd), per
 // pass: forward, input gradient, weight gradient; at 1 and 2 threads. Pixels uniformly random
 // (the worst case for locality; real frames come in scan order).
-// Names: BM_Conv2dAt<Pass>/points:<M>/threads:<t>; points:0 is the full-map conv.
+// Names: BM_Conv2dAt<Pass>/net:<n>/points:<M>/threads:<t>; points:0 is the full-map conv.
 #include <benchmark/benchmark.h>
 
 #include "kernels/conv2d.h"
@@ -16,14 +17,21 @@ using namespace comac::kernels;
 
 namespace {
 
-constexpr int64_t kC = 64, kH = 304, kW = 480;
+struct NetShape {
+  int64_t C, H, W;  // channels of each input part (and out), map size
+};
+constexpr NetShape kNets[] = {{64, 304, 480}, {16, 160, 240}};
 
 struct Setup {
-  Conv2dShape s{.N = 1, .Ci = 2 * kC, .H = kH, .W = kW, .Co = kC, .Kh = 3, .Kw = 3, .pad_h = 1, .pad_w = 1};
+  int64_t kC, kH, kW;
+  Conv2dShape s;
   Tensor xa, xb, w, b, sc, sh, y, dy, dxa, dxb, dw, db;
   IntTensor px;
   int64_t M;
-  explicit Setup(int64_t points) : M(points) {
+  Setup(const NetShape& net, int64_t points)
+      : kC(net.C), kH(net.H), kW(net.W),
+        s{.N = 1, .Ci = 2 * kC, .H = kH, .W = kW, .Co = kC, .Kh = 3, .Kw = 3, .pad_h = 1, .pad_w = 1},
+        M(points) {
     Rng rng(3);
     auto filled = [&](const Shape& sh, float lo, float hi) {
       Tensor t = Tensor::empty(sh);
@@ -52,8 +60,8 @@ struct Setup {
 };
 
 void run(benchmark::State& state, int pass) {
-  set_num_threads(static_cast<int>(state.range(1)));
-  Setup u(state.range(0));
+  set_num_threads(static_cast<int>(state.range(2)));
+  Setup u(kNets[state.range(0)], state.range(1));
   const Conv2dShape& s = u.s;
   const ConvInput in = u.input();
   for (auto _ : state) {
@@ -62,13 +70,13 @@ void run(benchmark::State& state, int pass) {
     if (pass == 2) conv2d_backward_weight(u.dw.data(), u.db.data(), u.dy.data(), in, s);
     benchmark::ClobberMemory();
   }
-  const double px = u.M > 0 ? static_cast<double>(u.M) : static_cast<double>(kH * kW);
+  const double px = u.M > 0 ? static_cast<double>(u.M) : static_cast<double>(u.kH * u.kW);
   state.counters["GFLOP"] = 2.0 * px * s.Co * s.Ci * 9 * 1e-9;
-  state.counters["threads"] = static_cast<double>(state.range(1));
+  state.counters["threads"] = static_cast<double>(state.range(2));
 }
 
 void args(benchmark::internal::Benchmark* b) {
-  b->ArgNames({"points", "threads"})->ArgsProduct({{0, 8000, 20000}, {1, 2}})->UseRealTime()->Unit(
+  b->ArgNames({"net", "points", "threads"})->ArgsProduct({{0, 1}, {0, 8000, 20000}, {1, 2}})->UseRealTime()->Unit(
       benchmark::kMillisecond);
 }
 

@@ -177,6 +177,12 @@ TEST(ConvFamily, PixelListEdges) {
       // the pre-op starting inside a gather group of 8 channels (head 5), on a small map where
       // many points' windows cross the border and take the tap-by-tap path
       {.s = shape3x3(1, 20, 12, 11, 13), .head = 5, .preop = true, .pixels = 200},
+      // maps of several 16-row bands (the kernels' unit of work): windows across band edges,
+      // many points sharing a pixel; a 5 x 5 window (4 halo rows); pads wider than the window
+      // reaches (pad 3 on 3 x 3: the last column and row are never read)
+      {.s = shape3x3(1, 24, 16, 45, 20), .head = 8, .preop = true, .pixels = 900},
+      {.s = make(1, 6, 37, 9, 5, 5, 1, 2), .head = 2, .preop = true, .pixels = 250},
+      {.s = make(1, 5, 35, 12, 4, 3, 1, 3), .head = 0, .preop = true, .pixels = 200},
   };
   for (const ConvCase& c : cases) EXPECT_EQ(check_conv(c, rng, true), 3);  // auto, im2col, reference
 }
