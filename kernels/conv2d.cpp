@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "kernels/conv2d_at.h"
+#include "kernels/conv2d_direct.h"
 #include "kernels/conv2d_im2col.h"
 #include "kernels/conv2d_reference.h"
 #include "kernels/winograd.h"
@@ -44,8 +45,9 @@ ConvAlgo resolve(ConvAlgo algo, const Conv2dShape& s, const ConvInput& in, bool 
               ") for ", s.str());
   if (algo == ConvAlgo::Auto) return conv2d_auto_algo(s, in);
   COMAC_CHECK(conv2d_algo_applies(algo, s, in), where, ": ", conv_algo_name(algo),
-              " needs a 3x3 kernel, stride 1, padding 1 and a whole output map, got ", s.str(),
-              in.pixels ? " with a pixel list" : "");
+              algo == ConvAlgo::Direct ? " needs stride 1, at most 4 input channels and a whole output map, got "
+                                       : " needs a 3x3 kernel, stride 1, padding 1 and a whole output map, got ",
+              s.str(), in.pixels ? " with a pixel list" : "");
   return algo;
 }
 
@@ -78,6 +80,7 @@ const char* conv_algo_name(ConvAlgo a) {
     case ConvAlgo::Im2col: return "im2col";
     case ConvAlgo::Winograd4: return "winograd4";
     case ConvAlgo::Winograd2: return "winograd2";
+    case ConvAlgo::Direct: return "direct";
     case ConvAlgo::Reference: return "reference";
   }
   return "?";
@@ -98,12 +101,14 @@ ConvAlgo conv2d_auto_algo(const Conv2dShape& s, const ConvInput& in) {
   if (!in.pixels && winograd_applicable(s) && s.N * s.H * s.W >= kWinogradMinPixels &&
       s.Ci >= kWinogradMinChannels && s.Co >= kWinogradMinChannels)
     return ConvAlgo::Winograd4;
+  if (!in.pixels && conv2d_direct_applicable(s) && s.Kh * s.Kw >= 9) return ConvAlgo::Direct;
   return ConvAlgo::Im2col;
 }
 
 int64_t conv2d_winograd_min_pixels() { return kWinogradMinPixels; }
 
 bool conv2d_algo_applies(ConvAlgo algo, const Conv2dShape& s, const ConvInput& in) {
+  if (algo == ConvAlgo::Direct) return conv2d_direct_applicable(s) && !in.pixels;
   return !is_winograd(algo) || (winograd_applicable(s) && !in.pixels);
 }
 
@@ -123,6 +128,7 @@ void conv2d_forward(float* y, const ConvInput& in, const float* w, const float* 
   Arena::Scope scope(arena);
   const float* x = whole_input(in, s, arena);
   if (a == ConvAlgo::Reference) conv2d_forward_reference(y, x, w, b, s);
+  else if (a == ConvAlgo::Direct) conv2d_forward_direct(y, x, w, b, s);
   else conv2d_forward_im2col(y, x, w, b, s);
 }
 

@@ -17,10 +17,13 @@
 //              parts or a pre-op: the full-map path stacks them in arena scratch first.
 //   Winograd4  F(4x4, 3x3), Winograd2 F(2x2, 3x3) (kernels/winograd.h): 3x3, stride 1,
 //              padding 1, whole maps; reads the parts and applies the pre-op in place.
+//   Direct     register-tiled direct loops for stride 1 and at most 4 input channels, whole
+//              maps (kernels/conv2d_direct.h): the forward; its gradients are Im2col's.
 //   Reference  direct loops, double accumulation (the tests' oracle).
 //   Auto       Winograd4 for 3x3 stride-1 pad-1 convs with at least conv2d_winograd_min_pixels()
-//              output pixels (1024 under AVX-512, else 384) and 16 channels each way, else
-//              Im2col (conv2d_auto_algo says which).
+//              output pixels (1024 under AVX-512, else 384) and 16 channels each way; Direct
+//              for stride-1 convs of at most 4 input channels and a kernel of 3 x 3 or more
+//              (the stem); else Im2col (conv2d_auto_algo says which).
 #pragma once
 #include <cstdint>
 #include <optional>
@@ -29,8 +32,9 @@
 
 namespace comac::kernels {
 
-enum class ConvAlgo { Auto, Im2col, Winograd4, Winograd2, Reference };
-const char* conv_algo_name(ConvAlgo a);  // "auto", "im2col", "winograd4", "winograd2", "reference"
+enum class ConvAlgo { Auto, Im2col, Winograd4, Winograd2, Direct, Reference };
+// "auto", "im2col", "winograd4", "winograd2", "direct", "reference"
+const char* conv_algo_name(ConvAlgo a);
 
 // Per-channel scale and shift of a folded batch norm (kernels/bn_relu.h bn_relu_scale_shift),
 // one value per channel of the x part.

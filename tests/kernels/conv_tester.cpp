@@ -15,7 +15,7 @@ using kernels::ConvAlgo;
 
 namespace {
 constexpr ConvAlgo kAlgos[] = {ConvAlgo::Auto, ConvAlgo::Im2col, ConvAlgo::Winograd4, ConvAlgo::Winograd2,
-                               ConvAlgo::Reference};
+                               ConvAlgo::Direct, ConvAlgo::Reference};
 
 // M pixels: the four corners and edge midpoints first, one repeated, the rest random.
 IntTensor pick_pixels(int64_t M, int64_t h, int64_t w, Rng& rng) {

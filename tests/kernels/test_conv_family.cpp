@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "kernels/conv2d_at.h"
+#include "kernels/conv2d_direct.h"
 #include "kernels/conv2d_im2col.h"
 #include "kernels/conv_common.h"
 #include "kernels/winograd.h"
@@ -132,9 +133,30 @@ TEST(ConvFamily, WinogradTileEdges) {
   Rng rng(1);
   int kind = 0;
   for (int64_t h : {1, 2, 3, 4, 5, 6, 7, 9, 12})
-    for (int64_t w : {1, 3, 4, 5, 8, 11})
-      EXPECT_EQ(check_conv(conv_case_kind(shape3x3(h == 5 ? 2 : 1, h == 3 ? 1 : 5, w == 4 ? 1 : 3, h, w), kind++), rng),
-                5);
+    for (int64_t w : {1, 3, 4, 5, 8, 11}) {
+      const Conv2dShape s = shape3x3(h == 5 ? 2 : 1, h == 3 ? 1 : 5, w == 4 ? 1 : 3, h, w);
+      EXPECT_EQ(check_conv(conv_case_kind(s, kind++), rng), 5 + conv2d_direct_applicable(s));  // + direct at 1 channel
+    }
+}
+
+// The direct kernel (few input channels, stride 1) around its register tiles: the stem's 3 -> 16
+// at 7x7 on maps whose width leaves a short last tile (every build's tile width, 8, 16 or 24,
+// divides none of 50 and 13), output channels that fill whole channel blocks (16) and leave a
+// partial one (17, 5), batch 2, paddings that shrink and grow the map; at 1 and 2 threads.
+TEST(ConvFamily, DirectTileEdges) {
+  Rng rng(29);
+  int kind = 0;
+  for (const Conv2dShape& s : {make(1, 3, 21, 50, 16, 7, 1, 3), make(2, 3, 9, 13, 17, 7, 1, 3),
+                               make(1, 4, 12, 50, 5, 5, 1, 0), make(1, 1, 6, 13, 16, 3, 1, 2),
+                               make(1, 2, 10, 26, 16, 3, 1, 1)}) {
+    ASSERT_TRUE(conv2d_direct_applicable(s)) << s.str();
+    EXPECT_EQ(conv2d_auto_algo(s, {}), ConvAlgo::Direct) << s.str();
+    const int winograd = conv2d_algo_applies(ConvAlgo::Winograd4, s, {}) ? 2 : 0;
+    EXPECT_EQ(check_conv(conv_case_kind(s, kind++), rng, true), 4 + winograd);  // auto, im2col, direct, reference
+  }
+  EXPECT_EQ(conv2d_auto_algo(make(1, 3, 9, 9, 16, 1, 1, 0), {}), ConvAlgo::Im2col);  // 1x1 stays im2col
+  EXPECT_EQ(conv2d_auto_algo(make(1, 5, 9, 9, 16, 7, 1, 3), {}), ConvAlgo::Im2col);  // 5 channels
+  EXPECT_EQ(conv2d_auto_algo(make(1, 3, 9, 9, 16, 7, 2, 3), {}), ConvAlgo::Im2col);  // stride 2
 }
 
 // Tile blocks that start mid-row and mid-image, output channels split between work items,
