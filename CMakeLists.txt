@@ -46,8 +46,12 @@ find_package(PNG REQUIRED)
 
 # Flags every comac target shares (kept off the exported interface except the arch flag).
 add_library(comac_build_flags INTERFACE)
+# -fno-trapping-math: no comac code enables floating-point exceptions, and without it GCC will
+# not if-convert a select that feeds arithmetic (the operation "could trap"), so loops such as
+# fast_exp's clamp-then-polynomial stayed scalar under SSE2. It changes no value: every operation
+# still rounds as IEEE says, NaN and infinity included (that is -ffinite-math-only, not this).
 target_compile_options(comac_build_flags INTERFACE -Wall -Wextra -Wno-unused-parameter ${COMAC_ARCH_FLAGS}
-  $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+  -fno-trapping-math $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 if(COMAC_SANITIZE OR COMAC_FUZZ)
   # -fno-sanitize-recover: undefined behaviour aborts (fails the test or is a fuzz finding).
   target_compile_options(comac_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
