@@ -32,7 +32,8 @@ std::string settings_reference() {
   std::vector<models::Preset> presets;
   for (const std::string& p : models::builtin_preset_names()) presets.push_back(models::load_preset(p));
   md += "Methods:";
-  const std::vector<std::string> names = methods::method_names();
+  std::vector<std::string> names = methods::method_names();
+  for (const std::string& m : methods::beyond_paper_method_names()) names.push_back(m);  // labelled by their help
   for (size_t i = 0; i < names.size(); ++i) md += (i ? ", " : " ") + ("[" + names[i] + "](#" + names[i] + ")");
   md += "; the [preset document](#preset).\n\n";
   for (const std::string& m : names) {
@@ -73,6 +74,7 @@ int cmd_settings(int argc, char** argv) {
   }
   bool found = false;
   std::vector<std::string> names = methods::method_names();
+  for (const std::string& m : methods::beyond_paper_method_names()) names.push_back(m);
   for (const std::string& t : methods::tier_names()) names.push_back(t);  // labelled by their help
   for (const std::string& m : names) {
     if (only != "all" && only != m) continue;

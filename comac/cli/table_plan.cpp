@@ -21,7 +21,8 @@ std::string display_name(const std::string& m) {
   static const std::pair<const char*, const char*> names[] = {
       {"source", "Source"}, {"pslabel", "Pslabel"}, {"tent", "TENT"},         {"lame", "LAME"},
       {"xmuda_pl", "xMUDA-pl"}, {"mmtta", "MMTTA"}, {"mmtta_rs", "MMTTA-rs"}, {"cotta", "CoTTA"},
-      {"eata", "EATA"},     {"eta", "ETA"},         {"comac", "CoMAC"}};
+      {"eata", "EATA"},     {"eta", "ETA"},         {"comac", "CoMAC"},
+      {"latte", "Latte"}};
   for (auto& [k, v] : names)
     if (m == k) return v;
   return m;

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <string>
 
+#include "comac/data/geometry/matrix.h"
 #include "tensor/tensor.h"
 
 namespace comac::data {
@@ -24,6 +25,12 @@ struct Frame {
   Tensor depth;          // [H, W] camera z-depth in metres of each pixel's surface, 0 = sky; simulator only
   int64_t height = 0;    // image size, also when there is no image (real scans without image_2)
   int64_t width = 0;
+  // Ego pose: world-from-LiDAR rigid transform (row-major 4 x 4, metres), so a row p of
+  // `points` is at pose * [x y z 1] in the sequence's world frame (one world per sequence).
+  // The simulator knows it; a SemanticKITTI folder gives it from poses.txt. has_pose false:
+  // the source has none (identity then), and a method that needs it says so.
+  Mat44 pose = mat44_identity();
+  bool has_pose = false;
 
   int64_t num_points() const { return points.defined() ? points.size(0) : 0; }
 };

@@ -40,7 +40,7 @@ std::string fixed(double v, int decimals) {
 std::string method_type(const std::string& m) {
   if (m == "source") return "";
   if (m == "pslabel" || m == "tent" || m == "lame") return "TTA";
-  if (m == "xmuda_pl" || m == "mmtta") return "MM-TTA";
+  if (m == "xmuda_pl" || m == "mmtta" || m == "latte") return "MM-TTA";
   if (m == "cotta" || m == "eata" || m == "eta") return "CTTA";
   if (m == "mmtta_rs" || m == "comac") return "MM-CTTA";
   if (m == "bn" || m == "comac-static") return "beyond the paper";  // methods::tier_names()

@@ -74,7 +74,8 @@ class Method {
   bool diagnostics_ = false;
 };
 
-// Methods by name: source, pslabel, tent, lame, xmuda_pl, mmtta, mmtta_rs, cotta, eata, eta, comac.
+// Methods by name: source, pslabel, tent, lame, xmuda_pl, mmtta, mmtta_rs, cotta, eata, eta, comac;
+// beyond the paper, latte.
 // `settings` is the method's section of the preset's "adapt" object (may be null: defaults).
 std::unique_ptr<Method> make_method(const std::string& name, const models::SourceModel& source,
                                     const json::Value& settings, uint64_t seed);
@@ -82,6 +83,9 @@ std::unique_ptr<Method> make_method(const std::string& name, const models::Sourc
 // field table; "" for a method without settings (source).
 std::string method_settings_help(const std::string& name);
 std::vector<std::string> method_names();
+// Methods beyond the CoMAC paper, registered like the others but not in method_names() (Table 1
+// and `--methods all` stay the paper's): latte.
+std::vector<std::string> beyond_paper_method_names();
 // Every name make_method knows, the ones of libraries not linked too (lame without comac_lame).
 std::vector<std::string> known_method_names();
 // Reads `settings` (as make_method takes them) against the method's schema without building
@@ -92,8 +96,8 @@ void check_method_settings(const std::string& name, const json::Value& settings)
 // method (bn: Source on each frame's BN statistics; comac-static: CoMAC forward only, lr 0),
 // made by make_method by name like the methods. Not in method_names(): Table 1 stays the paper's.
 std::vector<std::string> tier_names();
-// "beyond the paper: <what it is>" for a tier, "" for the paper's methods and baselines: the
-// label every list of methods shows beside a tier.
+// "beyond the paper: <what it is>" for a tier or a method beyond the paper (latte), "" for the
+// paper's methods and baselines: the label every list of methods shows beside them.
 std::string method_note(const std::string& name);
 
 }  // namespace comac::methods

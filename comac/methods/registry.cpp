@@ -5,6 +5,7 @@
 #include "comac/methods/comac/comac_method.h"
 #include "comac/methods/cotta/cotta_method.h"
 #include "comac/methods/eata/eata_method.h"
+#include "comac/methods/latte/latte_method.h"
 #include "comac/methods/method_registry.h"
 #include "comac/methods/mmtta/mmtta_method.h"
 #include "comac/methods/pslabel/pslabel_method.h"
@@ -21,6 +22,7 @@ struct Entry {
   std::string name;
   MethodFactory factory;  // empty: provided by `library`, not registered yet
   std::string library;    // the library and register call that provide it, for the error
+  std::string note;       // beyond the paper: what it is (then not in method_names(): Table 1 stays the paper's)
 };
 
 // A factory from a settings type and a constructor taking (source, settings, seed).
@@ -95,6 +97,10 @@ std::vector<Entry> core_methods() {
   add("comac", factory<ComacSettings>([](Src s, const ComacSettings& c, uint64_t seed) {
         return std::unique_ptr<Method>(std::make_unique<ComacMethod>(s, c, seed));
       }));
+  e.push_back({"latte", factory<LatteSettings>([](Src s, const LatteSettings& c, uint64_t) {
+                 return std::unique_ptr<Method>(std::make_unique<LatteMethod>(s, c));
+               }),
+               "", "Latte (ECCV 2024), the CoMAC authors' successor: ST voxels over a window of frames"});
   return e;
 }
 
@@ -177,7 +183,15 @@ std::vector<std::string> method_names() {
   std::lock_guard<std::mutex> lock(g_mutex);
   std::vector<std::string> names;
   for (const Entry& e : entries())
-    if (e.factory.make) names.push_back(e.name);
+    if (e.factory.make && e.note.empty()) names.push_back(e.name);
+  return names;
+}
+
+std::vector<std::string> beyond_paper_method_names() {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  std::vector<std::string> names;
+  for (const Entry& e : entries())
+    if (e.factory.make && !e.note.empty()) names.push_back(e.name);
   return names;
 }
 
@@ -209,16 +223,20 @@ std::vector<std::string> tier_names() {
 }
 
 std::string method_note(const std::string& name) {
-  const Tier* t = find_tier(name);
-  return t ? std::string("beyond the paper: ") + t->what : std::string();
+  if (const Tier* t = find_tier(name)) return std::string("beyond the paper: ") + t->what;
+  std::lock_guard<std::mutex> lock(g_mutex);
+  for (const Entry& e : entries())
+    if (e.name == name && !e.note.empty()) return "beyond the paper: " + e.note;
+  return "";
 }
 
 std::string method_settings_help(const std::string& name) {
   if (const Tier* t = find_tier(name))
     return str(method_note(name), ". ", t->base, "'s settings, with ", t->settings, " over them:\n\n",
                method_settings_help(t->base));
+  const std::string note = method_note(name);
   std::lock_guard<std::mutex> lock(g_mutex);
-  return find(name).settings_help();
+  return note.empty() ? find(name).settings_help() : note + ".\n\n" + find(name).settings_help();
 }
 
 std::unique_ptr<Method> make_method(const std::string& name, const models::SourceModel& source,

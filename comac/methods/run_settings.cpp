@@ -16,7 +16,9 @@ bool contains(const std::vector<std::string>& v, const std::string& s) {
 
 // Every section of `adapt` read against its method's schema; `source` prefixes the errors.
 void check_sections(const json::Value& adapt, const std::vector<std::string>& methods, const std::string& source) {
-  const std::vector<std::string> linked = method_names(), known = known_method_names();
+  std::vector<std::string> linked = method_names();
+  for (const std::string& m : beyond_paper_method_names()) linked.push_back(m);
+  const std::vector<std::string> known = known_method_names();
   try {
     for (const std::string& m : methods)
       if (adapt.has(m)) check_method_settings(m, adapt.at(m));

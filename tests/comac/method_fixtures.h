@@ -48,12 +48,14 @@ inline models::Preset tiny_preset() {
   return models::parse_preset(doc, "tiny preset");
 }
 
-// A frame of random image, points in a 20 m box ahead, random pixels and labels.
+// A frame of random image, points in a 20 m box ahead, random pixels and labels, at the
+// world's origin (identity ego pose).
 inline data::Frame random_frame(Rng& rng, int64_t n = 300, int64_t h = 24, int64_t w = 40, bool image = true) {
   data::Frame f;
   f.height = h;
   f.width = w;
   f.sequence = "seq";
+  f.has_pose = true;
   if (image) {
     f.image = Tensor::empty({3, h, w});
     for (int64_t i = 0; i < f.image.numel(); ++i) f.image[i] = rng.uniform();

@@ -134,7 +134,7 @@ TEST_P(EveryBaseline, StateRoundTripContinuesBitIdentically) {
 #endif
 INSTANTIATE_TEST_SUITE_P(Registry, EveryBaseline,
                          ::testing::Values("source", "pslabel", "tent", COMAC_TEST_LAME "xmuda_pl", "mmtta",
-                                           "mmtta_rs", "cotta", "eata", "eta"),
+                                           "mmtta_rs", "cotta", "eata", "eta", "latte"),
                          [](const auto& info) { return info.param; });
 
 TEST(Registry, ListsEveryMethodAndRejectsUnknownNames) {
@@ -142,6 +142,12 @@ TEST(Registry, ListsEveryMethodAndRejectsUnknownNames) {
   for (const char* n : {"source", "pslabel", "tent", COMAC_TEST_LAME "xmuda_pl", "mmtta", "mmtta_rs", "cotta", "eata",
                         "eta", "comac"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+  // Latte is beyond the paper: made by name, labelled, but not among Table 1's methods.
+  EXPECT_EQ(std::find(names.begin(), names.end(), "latte"), names.end());
+  auto extra = beyond_paper_method_names();
+  EXPECT_NE(std::find(extra.begin(), extra.end(), "latte"), extra.end());
+  EXPECT_EQ(method_note("latte").rfind("beyond the paper", 0), 0u);
+  EXPECT_EQ(make_method("latte", shared_source(), json::Value(), 1)->name(), "latte");
   EXPECT_THROW(make_method("bogus", shared_source(), json::Value(), 1), Error);
 }
 

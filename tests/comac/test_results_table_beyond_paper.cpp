@@ -20,7 +20,7 @@ TableRow row(const std::string& label, bool beyond) {
 TEST(BeyondPaper, ThePapersTable1Methods) {
   for (const char* m : {"source", "pslabel", "tent", "lame", "xmuda_pl", "mmtta", "mmtta_rs", "cotta", "eata", "comac"})
     EXPECT_TRUE(paper_method(m)) << m;
-  for (const char* m : {"eta", "bn", "comac-static", "", "CoMAC"}) EXPECT_FALSE(paper_method(m)) << m;
+  for (const char* m : {"eta", "bn", "comac-static", "latte", "", "CoMAC"}) EXPECT_FALSE(paper_method(m)) << m;
 }
 
 TEST(BeyondPaper, MarkedInEveryFormat) {

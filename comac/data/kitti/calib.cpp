@@ -1,12 +1,10 @@
 #include "comac/data/kitti/calib.h"
 
-#include <cerrno>
-#include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <memory>
 #include <sstream>
 
+#include "comac/data/kitti/number_line.h"
 #include "tensor/error.h"
 #include "tensor/file_io.h"
 
@@ -32,20 +30,8 @@ CalibFile CalibFile::parse(const std::string& text, const std::string& path) {
     while (!key.empty() && (key.back() == ' ' || key.back() == '\t')) key.pop_back();
     while (!key.empty() && (key.front() == ' ' || key.front() == '\t')) key.erase(key.begin());
     COMAC_CHECK(!key.empty(), "calibration ", path, ":", lineno, ": empty key");
-    std::vector<double> vals;
-    const char* p = line.c_str() + colon + 1;
-    const char* line_end = line.c_str() + line.size();  // a NUL byte inside the line is not its end
-    while (true) {
-      while (p < line_end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
-      if (p == line_end) break;
-      char* end = nullptr;
-      errno = 0;
-      double v = std::strtod(p, &end);
-      COMAC_CHECK(end != p && errno != ERANGE && std::isfinite(v), "calibration ", path, ":", lineno,
-                  ": key ", key, ": '", std::string(p).substr(0, 20), "' is not a finite number");
-      vals.push_back(v);
-      p = end;
-    }
+    std::vector<double> vals = parse_number_line(line.c_str() + colon + 1, line.c_str() + line.size(),
+                                                 str("calibration ", path, ":", lineno, ": key ", key));
     COMAC_CHECK(!f.values_.count(key), "calibration ", path, ":", lineno, ": key ", key,
                 " appears twice");
     f.values_[key] = std::move(vals);

@@ -5,6 +5,7 @@
 
 #include "comac/data/io/png.h"
 #include "comac/data/geometry/projection.h"
+#include "comac/data/kitti/poses.h"
 #include "comac/data/kitti/scan_files.h"
 #include "tensor/error.h"
 
@@ -65,6 +66,14 @@ SemanticKittiSequence::SemanticKittiSequence(std::string dir, const ClassSet& cl
   if (name_.empty()) name_ = fs::path(dir_).filename().string();
   calib_ = read_odometry_calib(dir_ + "/calib.txt");
   num_frames_ = count_sequence_frames(dir_);
+  const std::string poses = dir_ + "/poses.txt";
+  if (fs::exists(poses)) {
+    std::vector<Mat34> cam = read_camera_poses(poses);
+    COMAC_CHECK(static_cast<int64_t>(cam.size()) >= num_frames_, "poses ", poses, ": ", cam.size(),
+                " lines for the ", num_frames_, " frames of the sequence (one pose per frame)");
+    poses_.reserve(static_cast<size_t>(num_frames_));
+    for (int64_t i = 0; i < num_frames_; ++i) poses_.push_back(lidar_pose(cam[i], calib_.velo_to_cam));
+  }
 }
 
 void SemanticKittiSequence::load(int64_t index, Frame& out) const {
@@ -98,6 +107,8 @@ void SemanticKittiSequence::load(int64_t index, Frame& out) const {
   out.depth = Tensor();
   out.sequence = name_;
   out.index = index;
+  out.has_pose = !poses_.empty();
+  out.pose = out.has_pose ? poses_[index] : mat44_identity();
 }
 
 void SemanticKittiWriter::write(const Frame& frame, const Calib& calib, const ClassSet& classes) {
@@ -106,7 +117,16 @@ void SemanticKittiWriter::write(const Frame& frame, const Calib& calib, const Cl
   if (frame.sequence != last_sequence_) {
     for (const char* sub : {"velodyne", "labels", "image_2", "image_labels"}) fs::create_directories(dir + "/" + sub);
     write_odometry_calib(dir + "/calib.txt", calib);
+    fs::remove(dir + "/poses.txt");
+    poses_written_ = 0;
     last_sequence_ = frame.sequence;
+  }
+  if (frame.has_pose) {
+    COMAC_CHECK(frame.index == poses_written_, "SemanticKITTI writer: frame ", frame.index, " of sequence ",
+                frame.sequence, " has a pose, but poses.txt holds the ", poses_written_,
+                " frames before it: frames with poses are written in order from 0");
+    append_camera_pose(dir + "/poses.txt", camera_pose(frame.pose, calib.velo_to_cam));
+    ++poses_written_;
   }
   write_velodyne(dir + "/velodyne/" + frame_file(frame.index, "bin"), frame.points);
   const int64_t n = frame.num_points();

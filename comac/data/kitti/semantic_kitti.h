@@ -1,11 +1,13 @@
 // SemanticKITTI layout: dataset/sequences/XX/{velodyne/NNNNNN.bin, labels/NNNNNN.label,
-// image_2/NNNNNN.png, calib.txt}. A frame keeps the points with x > 0 that project strictly
+// image_2/NNNNNN.png, calib.txt, poses.txt}. A frame keeps the points with x > 0 that project strictly
 // inside the image (xMUDA's preprocessing), their (row, col) pixel, and their labels mapped
-// to the benchmark's 11 classes. The writer writes any Frame in the same layout, so simulated
+// to the benchmark's 11 classes. With a poses.txt (KITTI odometry, poses.h) each frame carries its
+// LiDAR ego pose (Frame::pose). The writer writes any Frame in the same layout, so simulated
 // streams and real data take the same path through the reader.
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "comac/data/classes.h"
 #include "comac/data/frame.h"
@@ -41,13 +43,16 @@ class SemanticKittiSequence {
   const ClassSet* classes_;
   ImageSize no_image_size_;
   Calib calib_;
+  std::vector<Mat44> poses_;  // world-from-LiDAR per frame; empty without a poses.txt
   int64_t num_frames_ = 0;
 };
 
 // Writes frames in the SemanticKITTI layout under root/sequences/<frame.sequence>/:
 // velodyne (the in-view points), labels (raw ids: frame.raw_labels, or each class's canonical
 // id), image_2, calib.txt (once per sequence), and, beyond SemanticKITTI, image_labels/
-// NNNNNN.png (16-bit canonical raw ids of the label image) when the frame has one.
+// NNNNNN.png (16-bit canonical raw ids of the label image) when the frame has one, and
+// poses.txt (the camera-0 poses of the frames' LiDAR poses) when they have them: then a
+// sequence's frames must come in order from 0, each with a pose.
 class SemanticKittiWriter {
  public:
   explicit SemanticKittiWriter(std::string root) : root_(std::move(root)) {}
@@ -56,6 +61,7 @@ class SemanticKittiWriter {
 
  private:
   std::string root_, last_sequence_;
+  int64_t poses_written_ = 0;  // lines of the current sequence's poses.txt
 };
 
 std::string frame_file(int64_t index, const char* ext);  // "000042.bin"

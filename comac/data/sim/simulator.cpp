@@ -56,6 +56,12 @@ EgoPose SequenceSimulator::pose(int64_t index) const {
   return p;
 }
 
+Mat44 world_from_lidar(const EgoPose& p) {
+  // The rays are turned by the float cos / sin of the yaw (lidar.cpp): the same numbers here.
+  const double c = std::cos(p.yaw), s = std::sin(p.yaw);
+  return {c, -s, 0, p.sensor.x, s, c, 0, p.sensor.y, 0, 0, 1, p.sensor.z, 0, 0, 0, 1};
+}
+
 void SequenceSimulator::render(int64_t index, Frame& out) {
   COMAC_CHECK(index >= 0 && index < spec_.frames, "sequence ", spec_.name, ": frame ", index, " out of range [0, ",
               spec_.frames, ")");
@@ -91,6 +97,8 @@ void SequenceSimulator::render(int64_t index, Frame& out) {
   out.width = W;
   out.sequence = spec_.name;
   out.index = index;
+  out.pose = world_from_lidar(p);
+  out.has_pose = true;
 }
 
 }  // namespace comac::data::sim

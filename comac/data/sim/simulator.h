@@ -18,6 +18,9 @@
 
 namespace comac::data::sim {
 
+// The frame's ego pose (data::Frame::pose): LiDAR point q is at sensor + Rz(yaw) q in the world.
+Mat44 world_from_lidar(const EgoPose& p);
+
 class SequenceSimulator final : public SimulatedSequence {
  public:
   // width x height: the camera image size (intrinsics scale with it).

@@ -1,0 +1,27 @@
+#include "comac/data/kitti/number_line.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+
+#include "tensor/error.h"
+
+namespace comac::data::kitti {
+
+std::vector<double> parse_number_line(const char* p, const char* end, const std::string& where) {
+  std::vector<double> vals;
+  while (true) {
+    while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+    if (p == end) break;
+    char* stop = nullptr;
+    errno = 0;
+    double v = std::strtod(p, &stop);
+    COMAC_CHECK(stop != p && errno != ERANGE && std::isfinite(v), where, ": '", std::string(p).substr(0, 20),
+                "' is not a finite number");
+    vals.push_back(v);
+    p = stop;
+  }
+  return vals;
+}
+
+}  // namespace comac::data::kitti
