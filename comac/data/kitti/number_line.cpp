@@ -1,6 +1,8 @@
 #include "comac/data/kitti/number_line.h"
 
+#include <algorithm>
 #include <cerrno>
+#include <cstddef>
 #include <cmath>
 #include <cstdlib>
 
@@ -16,7 +18,7 @@ std::vector<double> parse_number_line(const char* p, const char* end, const std:
     char* stop = nullptr;
     errno = 0;
     double v = std::strtod(p, &stop);
-    COMAC_CHECK(stop != p && errno != ERANGE && std::isfinite(v), where, ": '", std::string(p).substr(0, 20),
+    COMAC_CHECK(stop != p && errno != ERANGE && std::isfinite(v), where, ": '", std::string(p, static_cast<size_t>(std::min<std::ptrdiff_t>(end - p, 20))),
                 "' is not a finite number");
     vals.push_back(v);
     p = stop;

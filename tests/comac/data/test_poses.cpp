@@ -29,8 +29,10 @@ std::string error_of(const std::function<void()>& f) {
   return "";
 }
 
-// Share of b's points (moved by `b_to_a`) that land in a 0.2 m voxel holding one of a's points.
-double overlap(const Frame& a, const Frame& b, const Mat44& b_to_a) {
+// Share of b's points above the ground (z > min_z in its LiDAR frame: flat ground looks the same
+// from anywhere along the road) that, moved by `b_to_a`, land in a 0.2 m voxel holding one of
+// a's points.
+double overlap(const Frame& a, const Frame& b, const Mat44& b_to_a, double min_z) {
   auto key = [](double x, double y, double z) {
     auto q = [](double v) { return static_cast<int64_t>(std::floor(v / 0.2)) & 0x1fffff; };
     return (q(x) << 42) | (q(y) << 21) | q(z);
@@ -38,14 +40,27 @@ double overlap(const Frame& a, const Frame& b, const Mat44& b_to_a) {
   std::unordered_set<int64_t> occupied;
   for (int64_t i = 0; i < a.num_points(); ++i)
     occupied.insert(key(a.points[4 * i], a.points[4 * i + 1], a.points[4 * i + 2]));
-  int64_t hit = 0;
+  int64_t hit = 0, above = 0;
   for (int64_t i = 0; i < b.num_points(); ++i) {
     const double p[3] = {b.points[4 * i], b.points[4 * i + 1], b.points[4 * i + 2]};
+    if (p[2] <= min_z) continue;
+    ++above;
     double q[3];
     for (int r = 0; r < 3; ++r) q[r] = b_to_a[4 * r] * p[0] + b_to_a[4 * r + 1] * p[1] + b_to_a[4 * r + 2] * p[2] + b_to_a[4 * r + 3];
     hit += occupied.count(key(q[0], q[1], q[2]));
   }
-  return static_cast<double>(hit) / static_cast<double>(b.num_points());
+  return static_cast<double>(hit) / static_cast<double>(above);
+}
+
+// s2s's 02-Summer cut to `frames`.
+SequenceSpec summer(int64_t frames) {
+  for (auto& s : builtin_stream("s2s").sequences)
+    if (s.name == "02-Summer") {
+      SequenceSpec spec = s;
+      spec.frames = frames;
+      return spec;
+    }
+  throw Error("no 02-Summer in s2s");
 }
 
 Mat44 relative(const Frame& to, const Frame& from) {
@@ -94,10 +109,7 @@ TEST(Poses, AffineInverseUndoesAndRejectsSingular) {
 }
 
 TEST(Poses, SimulatedFramesCarryTheirDriveAndCloudsMeetInTheWorld) {
-  SequenceSpec spec;
-  for (auto& s : builtin_stream("s2s").sequences)
-    if (s.name == "02-Summer") spec = s;
-  spec.frames = 3;
+  const SequenceSpec spec = summer(3);
   sim::SequenceSimulator simulator(spec, 96, 64, s2s_classes());
   Frame f0, f1;
   simulator.render(0, f0);
@@ -106,17 +118,19 @@ TEST(Poses, SimulatedFramesCarryTheirDriveAndCloudsMeetInTheWorld) {
   // The ego drives `step` metres along x per frame with the LiDAR at its height.
   EXPECT_NEAR(f1.pose[3] - f0.pose[3], spec.step, 1e-4);
   EXPECT_NEAR(f0.pose[11], simulator.lidar().height, 1e-6);
-  const double moved = overlap(f1, f0, relative(f1, f0));
-  const double left = overlap(f1, f0, mat44_identity());
-  EXPECT_GT(moved, 0.5);
-  EXPECT_GT(moved, left + 0.2) << "moved " << moved << " left " << left;
+  const double ground = 0.3 - simulator.lidar().height;
+  const double moved = overlap(f1, f0, relative(f1, f0), ground);
+  const double left = overlap(f1, f0, mat44_identity(), ground);
+  EXPECT_GT(moved, left + 0.05) << "moved " << moved << " left " << left;
+  for (double dx : {-0.8, 0.8}) {  // the pose beats poses one step off it
+    Mat44 off = relative(f1, f0);
+    off[3] += dx;
+    EXPECT_GT(moved, overlap(f1, f0, off, ground) + 0.05) << dx;
+  }
 }
 
 TEST(Poses, WriterAndReaderRoundTripAndShortPosesFileIsAnError) {
-  SequenceSpec spec;
-  for (auto& s : builtin_stream("s2s").sequences)
-    if (s.name == "02-Summer") spec = s;
-  spec.frames = 2;
+  const SequenceSpec spec = summer(2);
   sim::SequenceSimulator simulator(spec, 64, 40, s2s_classes());
   const std::string root = test::temp_dir("poses-writer");
   kitti::SemanticKittiWriter w(root);
@@ -157,7 +171,7 @@ TEST(Poses, RealKittiScansMeetInTheWorld) {
   seq.load(0, f0);
   seq.load(2, f2);
   ASSERT_TRUE(f0.has_pose && f2.has_pose);
-  const double moved = overlap(f2, f0, relative(f2, f0));
-  const double left = overlap(f2, f0, mat44_identity());
+  const double moved = overlap(f2, f0, relative(f2, f0), 0.3 - 1.73);  // KITTI's LiDAR is 1.73 m up
+  const double left = overlap(f2, f0, mat44_identity(), 0.3 - 1.73);
   EXPECT_GT(moved, left + 0.1) << "moved " << moved << " left " << left;
 }
