@@ -1,6 +1,7 @@
 #include "comac/version.h"
 #include "comac/cli/adapt_common.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -69,8 +70,12 @@ json::Value read_async_schedules(const std::string& path) {
 
 std::vector<eval::TableRow> table_rows(const std::vector<methods::RunResult>& rows, const data::ClassSet& classes) {
   std::vector<eval::TableRow> out;
-  for (auto& r : rows)
+  const std::vector<std::string> extra = methods::beyond_paper_method_names();
+  for (auto& r : rows) {
     out.push_back(eval::row_from_run_json(methods::run_json(r, classes), r.method, eval::method_type(r.method)));
+    // Latte is marked as in `comac table` (the paper's methods' rows stay as they were).
+    out.back().beyond_paper = std::find(extra.begin(), extra.end(), r.method) != extra.end();
+  }
   return out;
 }
 
