@@ -112,6 +112,11 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability/kill_resume.sh $<TARGET_FILE:comac_cli>
                    ${CMAKE_CURRENT_SOURCE_DIR}/reliability)
   set_tests_properties(KillAndResume PROPERTIES LABELS reliability TIMEOUT 600)
+  # Latte (beyond the paper) carries its window of past frames in the state.
+  add_test(NAME KillAndResumeLatte
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability/kill_resume.sh $<TARGET_FILE:comac_cli>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/reliability latte)
+  set_tests_properties(KillAndResumeLatte PROPERTIES LABELS reliability TIMEOUT 600)
 endif()
 if(COMAC_TEST_SCOPE STREQUAL "all")
   add_test(NAME Soak COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability/soak.sh $<TARGET_FILE:comac_cli>

@@ -18,9 +18,11 @@ set(CMAKE_IGNORE_PATH /usr/lib/x86_64-linux-gnu /lib/x86_64-linux-gnu /usr/lib/x
 # comes from /usr/<triple> (libc6-<arch>-cross) but libc.so.6 from /usr/lib/<triple> (libc6:<arch>,
 # pulled in by the -dev:<arch> packages), two builds of glibc whose private interfaces differ:
 # a second thread then hangs in a futex (aarch64) or crashes (armhf).
+# COMAC_EMULATED tells the tests they run emulated (tests/support/test_support.h: the few whose
+# oracle is slow under qemu run a smaller configuration there, each saying which).
 # OMP_WAIT_POLICY is set so that the test main does not re-exec itself for it (an exec of
 # /proc/self/exe under qemu-user would run qemu, not the test).
 find_program(COMAC_QEMU ${COMAC_EMULATOR})
 if(COMAC_QEMU)
-  set(CMAKE_CROSSCOMPILING_EMULATOR env;OMP_WAIT_POLICY=PASSIVE;${COMAC_QEMU};-L;/usr/${COMAC_TARGET_TRIPLE};-E;LD_LIBRARY_PATH=/usr/${COMAC_TARGET_TRIPLE}/lib)
+  set(CMAKE_CROSSCOMPILING_EMULATOR env;COMAC_EMULATED=1;OMP_WAIT_POLICY=PASSIVE;${COMAC_QEMU};-L;/usr/${COMAC_TARGET_TRIPLE};-E;LD_LIBRARY_PATH=/usr/${COMAC_TARGET_TRIPLE}/lib)
 endif()

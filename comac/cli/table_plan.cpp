@@ -139,7 +139,8 @@ Plan make_plan(const PlanRequest& q, const std::string& runs_dir) {
     if (q.main_rows)
       for (const std::string& m : q.methods) {
         cells.push_back(cell(b, m, m, display_name(m), eval::method_type(m), q.set, false, false));
-        if (q.reversed_rows && (m == "tent" || m == "mmtta_rs" || m == "comac"))
+        // The paper's reversed rows, and Latte's (beyond the paper: its successor, same protocol).
+        if (q.reversed_rows && (m == "tent" || m == "mmtta_rs" || m == "comac" || m == "latte"))
           cells.push_back(cell(b, m, m, display_name(m) + " rev", eval::method_type(m), q.set, true, false));
       }
     if (q.ablations && b == "s2s") {

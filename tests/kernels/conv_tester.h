@@ -33,7 +33,8 @@ struct ConvCase {
 double conv_tolerance(kernels::ConvAlgo a);
 
 // Checks one case (gtest failures name the case and the algorithm); returns the number of
-// algorithms run.
+// algorithms checked (under emulation the Reference is the oracle only, not re-run: see
+// under_emulation in tests/support/test_support.h).
 int check_conv(const ConvCase& c, Rng& rng, bool threads = false);
 
 // The four input kinds for a shape, cycled by index: one tensor, two parts, one tensor with

@@ -3,14 +3,16 @@
 # progress and restarted until it completes; once, the newest state file is also truncated (a
 # torn write the run must detect, falling back to the previous state). The final results must
 # equal, bit for bit, those of an uninterrupted run with the same state interval.
+#   kill_resume.sh COMAC_BINARY HERE [METHOD]   (METHOD: comac by default; latte keeps its window
+#   of past frames in the state, so its resume is tested as well)
 set -euo pipefail
-comac=$1 here=$2
+comac=$1 here=$2 method=${3:-comac}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 export COMAC_THREADS=1
 RANDOM=20261213
 "$comac" pretrain --preset "$here/tiny_preset.json" --out "$tmp/pt" >/dev/null
-adapt=("$comac" adapt --method comac --ckpt "$tmp/pt/source.ckpt" --state-every 4)
+adapt=("$comac" adapt --method "$method" --ckpt "$tmp/pt/source.ckpt" --state-every 4)
 start=$(date +%s%N)
 "${adapt[@]}" --out "$tmp/ref" --state "$tmp/state-ref" >/dev/null
 ref_ms=$(( ($(date +%s%N) - start) / 1000000 ))
@@ -27,19 +29,19 @@ frame_ms=$(( ref_ms / frames ))
 last_target=$(( (frames - 1) / every * every - every ))  # the save before the last one
 kills=0 torn=0
 for attempt in $(seq 1 13); do
-  done_frames=$(python3 "$here/kill_at_frames.py" frames "$tmp/state/comac")
+  done_frames=$(python3 "$here/kill_at_frames.py" frames "$tmp/state/$method")
   target=$(( (done_frames / every + 1 + RANDOM % 2) * every ))
   "${adapt[@]}" --out "$tmp/run" --state "$tmp/state" >"$tmp/log.$attempt" 2>&1 &
   pid=$!
   if [ "$attempt" -eq 13 ] || [ "$target" -gt "$last_target" ]; then wait "$pid"; break; fi
   delay_ms=$(( frame_ms * (RANDOM % 100) / 100 ))
-  if python3 "$here/kill_at_frames.py" kill "$tmp/state/comac" "$pid" "$target" "$delay_ms"; then
+  if python3 "$here/kill_at_frames.py" kill "$tmp/state/$method" "$pid" "$target" "$delay_ms"; then
     wait "$pid" 2>/dev/null || true
     kills=$((kills + 1))
     echo "attempt $attempt: from $done_frames frames, killed after the state of frame $target (+${delay_ms} ms)"
-    if [ "$torn" -eq 0 ] && [ -f "$tmp/state/comac/state.ckpt" ] && [ -f "$tmp/state/comac/state.prev.ckpt" ]; then
-      size=$(stat -c %s "$tmp/state/comac/state.ckpt")
-      truncate -s $((size / 2)) "$tmp/state/comac/state.ckpt"
+    if [ "$torn" -eq 0 ] && [ -f "$tmp/state/$method/state.ckpt" ] && [ -f "$tmp/state/$method/state.prev.ckpt" ]; then
+      size=$(stat -c %s "$tmp/state/$method/state.ckpt")
+      truncate -s $((size / 2)) "$tmp/state/$method/state.ckpt"
       torn=1
     fi
   else

@@ -19,6 +19,11 @@ std::string shared_data_dir() {
   return d;
 }
 
+bool under_emulation() {
+  const char* env = std::getenv("COMAC_EMULATED");
+  return env && std::strcmp(env, "0") != 0 && env[0] != '\0';
+}
+
 std::string temp_dir(const std::string& tag) {
   std::string base = std::filesystem::temp_directory_path().string() + "/comac-test-" + tag + "-" +
                      std::to_string(::getpid());

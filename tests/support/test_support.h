@@ -10,6 +10,10 @@ namespace comac::test {
 
 // ../shared/data (COMAC_SHARED_DATA set by CTest), or "" when absent.
 std::string shared_data_dir();
+// True when the test runs under a user-mode emulator (the cross builds' qemu sets COMAC_EMULATED
+// through CMAKE_CROSSCOMPILING_EMULATOR): tests whose oracle is far slower emulated than natively
+// then run a smaller configuration, which each names where it checks this.
+bool under_emulation();
 // A fresh temporary folder for one test.
 std::string temp_dir(const std::string& tag);
 // Tensor of uniform values in [lo, hi).
