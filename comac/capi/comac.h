@@ -85,6 +85,14 @@ void comac_adapter_destroy(comac_adapter* a);
 comac_status comac_adapter_push_frame(comac_adapter* a, const float* points, int64_t n, int stride,
                                       const float* image_rgb, int h, int w, const float* P, const float* Tr);
 
+/* The pushed frame's ego pose: `pose` is a 4 x 4 row-major world-from-LiDAR rigid transform
+ * (metres), so a point p of the frame is at pose * [p 1] in the sequence's world frame. Latte
+ * (beyond the paper) needs one on every frame, to move its window of past frames into the
+ * current one; other methods ignore it. Pushing a frame clears it. Non-finite values, a last row
+ * other than 0 0 0 1 or a rotation part that is not orthonormal (within 1e-4) are
+ * COMAC_ERROR_INVALID_ARGUMENT; without a pushed frame COMAC_ERROR_STATE. */
+comac_status comac_adapter_set_pose(comac_adapter* a, const double* pose);
+
 /* Predicts the pushed frame with the current weights, then adapts on it (the one-pass protocol:
  * the results are the prediction made before adapting). A frame with no point in view is not
  * adapted on. */

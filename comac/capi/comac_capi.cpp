@@ -2,6 +2,8 @@
 // that turns any exception into a status code and a message, so nothing is thrown across C.
 #include "comac/capi/comac.h"
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <memory>
 #include <new>
@@ -191,6 +193,25 @@ comac_status comac_adapter_push_frame(comac_adapter* a, const float* points, int
     require(Tr != nullptr, "Tr", "is NULL");
     ad.frame = capi::sensor_frame(points, n, stride, image_rgb, h, w, P, Tr);
     ad.frame->frame.index = ad.frames_pushed++;
+  });
+}
+
+comac_status comac_adapter_set_pose(comac_adapter* a, const double* pose) {
+  return guarded_on(a, "comac_adapter_set_pose", [&](comac_adapter& ad) {
+    if (!ad.frame) fail(COMAC_ERROR_STATE, "no frame pushed: call comac_adapter_push_frame first");
+    require(pose != nullptr, "pose", "is NULL");
+    for (int i = 0; i < 16; ++i) require(std::isfinite(pose[i]), "pose", "holds a non-finite value");
+    require(pose[12] == 0 && pose[13] == 0 && pose[14] == 0 && pose[15] == 1, "pose",
+            "has a last row other than 0 0 0 1 (not a rigid transform)");
+    for (int r = 0; r < 3; ++r)  // R R^T = I: a rotation, no scale or shear
+      for (int c = 0; c < 3; ++c) {
+        double dot = 0;
+        for (int k = 0; k < 3; ++k) dot += pose[4 * r + k] * pose[4 * c + k];
+        require(std::fabs(dot - (r == c ? 1.0 : 0.0)) <= 1e-4, "pose",
+                "has a rotation part that is not orthonormal (not a rigid transform)");
+      }
+    std::copy(pose, pose + 16, ad.frame->frame.pose.begin());
+    ad.frame->frame.has_pose = true;
   });
 }
 

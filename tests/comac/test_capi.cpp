@@ -474,3 +474,54 @@ TEST_F(CApi, CallErrorsNameTheProblem) {
 }
 
 }  // namespace
+
+// Latte (beyond the paper) needs the ego pose of every frame: through comac_adapter_set_pose
+// its steps give the bits of the C++ method on the same frames with the same poses (the ego
+// driving 0.4 m a frame along x and turning 2 degrees a frame); without one a step is an error
+// naming the pose; a pose that is not a rigid transform is refused before it is kept.
+TEST_F(CApi, LatteTakesTheEgoPoseOfEachFrame) {
+  comac_adapter* a = create("latte");
+  ASSERT_NE(a, nullptr);
+  auto ref = methods::make_method("latte", source_, json::Value(), 5);
+  for (int k = 0; k < 4; ++k) {
+    const SensorData s = sensor_data(71 + k);
+    std::vector<int64_t> in_view;
+    data::Frame f = reference_frame(s, in_view);
+    const double yaw = 2.0 * k * M_PI / 180.0;
+    const double pose[16] = {std::cos(yaw), -std::sin(yaw), 0, 0.4 * k, std::sin(yaw), std::cos(yaw), 0, 0.1 * k,
+                             0, 0, 1, 0, 0, 0, 0, 1};
+    std::copy(pose, pose + 16, f.pose.begin());
+    f.has_pose = true;
+    f.index = k;
+    ASSERT_EQ(push(a, s), COMAC_OK) << comac_last_error(a);
+    ASSERT_EQ(comac_adapter_set_pose(a, pose), COMAC_OK) << comac_last_error(a);
+    ASSERT_EQ(comac_adapter_step(a), COMAC_OK) << comac_last_error(a);
+    const methods::FrameResult want = ref->step(f);
+    const Readout got = read(a, s.n);
+    expect_rows(got.p3d, want.prob3d, in_view, s.n, "3D");
+    expect_rows(got.p2d, want.prob2d, in_view, s.n, "2D");
+  }
+  // A pushed frame without a pose: Latte's step names it.
+  ASSERT_EQ(push(a, sensor_data(80)), COMAC_OK);
+  expect_error(comac_adapter_step(a), COMAC_ERROR_INVALID_ARGUMENT, a, "has no ego pose");
+  comac_adapter_destroy(a);
+
+  comac_adapter* b = create("tent");
+  const double identity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  expect_error(comac_adapter_set_pose(b, identity), COMAC_ERROR_STATE, b, "no frame pushed");
+  ASSERT_EQ(push(b, sensor_data(81)), COMAC_OK);
+  expect_error(comac_adapter_set_pose(b, nullptr), COMAC_ERROR_INVALID_ARGUMENT, b, "pose");
+  double bad[16];
+  std::copy(identity, identity + 16, bad);
+  bad[7] = NAN;
+  expect_error(comac_adapter_set_pose(b, bad), COMAC_ERROR_INVALID_ARGUMENT, b, "non-finite");
+  std::copy(identity, identity + 16, bad);
+  bad[14] = 0.5;
+  expect_error(comac_adapter_set_pose(b, bad), COMAC_ERROR_INVALID_ARGUMENT, b, "last row");
+  std::copy(identity, identity + 16, bad);
+  bad[0] = 2.0;  // a scale, not a rotation
+  expect_error(comac_adapter_set_pose(b, bad), COMAC_ERROR_INVALID_ARGUMENT, b, "orthonormal");
+  ASSERT_EQ(comac_adapter_set_pose(b, identity), COMAC_OK) << comac_last_error(b);
+  ASSERT_EQ(comac_adapter_step(b), COMAC_OK) << comac_last_error(b);  // other methods ignore it
+  comac_adapter_destroy(b);
+}
