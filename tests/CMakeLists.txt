@@ -43,7 +43,7 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
   # API's: the tests of the parts not built are left out, and test_baselines drops "lame".
   set(comac_test_excludes)
   if(NOT COMAC_WITH_SIM)
-    list(APPEND comac_test_excludes "/data/test_(embree_packets|simulator|probe|stream_config)\\.cpp$")
+    list(APPEND comac_test_excludes "/data/test_(embree_packets|simulator|probe|stream_config|poses_simulated)\\.cpp$")
   endif()
   if(NOT COMAC_WITH_LAME)
     list(APPEND comac_test_excludes "/test_(lame|settings_schema)\\.cpp$")
