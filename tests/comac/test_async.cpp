@@ -19,6 +19,7 @@
 #include "tensor/storage.h"
 #include "comac/methods/common/adapt_setup.h"
 #include "comac/util/triple_index.h"
+#include "tests/comac/needs_simulator.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/error_text.h"
 #include "tests/support/test_support.h"
@@ -247,6 +248,7 @@ INSTANTIATE_TEST_SUITE_P(Registry, EveryMethodAsync, ::testing::ValuesIn(method_
                          [](const auto& info) { return info.param; });
 
 TEST(AsyncRun, FollowingAScheduleEqualsTheSerialEmulationEveryTime) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   for (const std::string method : {"tent", "comac"}) {
     const std::vector<data::Frame> frames = frames_of(test::tiny_stream(8));
     const AsyncSchedule plan = plan_async({8}, 10, {.predict_ms = 20, .step_ms = 150});
@@ -270,6 +272,7 @@ TEST(AsyncRun, FollowingAScheduleEqualsTheSerialEmulationEveryTime) {
 }
 
 TEST(AsyncRun, AWallClockRunReplayedFromItsScheduleGivesItsBits) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   // 50 Hz: the tiny model's steps take about a period, so the schedule is whatever the
   // machine makes of it; replaying it must give the same predictions.
   Probs wall;
@@ -297,6 +300,7 @@ TEST(AsyncRun, AWallClockRunReplayedFromItsScheduleGivesItsBits) {
 }
 
 TEST(AsyncRun, ThePredictingPathAllocatesNothingOnceWarm) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   // The predicting thread's whole frame (weights, hand-over, prediction in its pool bracket)
   // after four warm frames: no operator new on that thread, no new block from the system.
   for (const std::string method : {"tent", "comac"}) {
@@ -338,6 +342,7 @@ class FailingMethod : public test::UniformMethod {
 }  // namespace
 
 TEST(AsyncRun, AnErrorOnTheAdaptingThreadEndsTheRunWithIt) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   FailingMethod m;
   RunOptions opt;
   opt.async = true;

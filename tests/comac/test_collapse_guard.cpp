@@ -6,6 +6,7 @@
 #include "comac/methods/method.h"
 #include "comac/methods/runner.h"
 #include "comac/methods/runner/collapse_guard.h"
+#include "tests/comac/needs_simulator.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/test_support.h"
 
@@ -21,6 +22,7 @@ data::Stream tiny_stream(int64_t n) { return test::tiny_stream(n, "night", 7); }
 // collapse_frames frames, rebuild the method from the source model, say so, and do it again
 // while the stream stays degenerate.
 TEST(CollapseGuard, AdversarialStreamTriggersResetsToTheSourceModel) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   const std::string dir = test::temp_dir("collapse");
   {
     data::Stream sim = tiny_stream(1);
@@ -69,6 +71,7 @@ TEST(CollapseGuard, AdversarialStreamTriggersResetsToTheSourceModel) {
 }
 
 TEST(CollapseGuard, QuietOnAHealthyRun) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   models::SourceModel src = test::tiny_source(22);
   data::Stream stream = tiny_stream(12);
   methods::RunOptions opt;

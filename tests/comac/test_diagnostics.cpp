@@ -10,6 +10,7 @@
 #include "comac/eval/segment_eval.h"
 #include "comac/methods/comac/comac_method.h"
 #include "comac/methods/runner.h"
+#include "tests/comac/needs_simulator.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/error_text.h"
 
@@ -48,6 +49,7 @@ const std::vector<double>& series(const RunResult& r, const std::string& name) {
 }  // namespace
 
 TEST(RunDiagnostics, AccuracyOfEachLabelSetAgainstTheGroundTruth) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   data::Stream stream = test::tiny_stream(3);
   // The expected accuracy of "half", counted here frame by frame.
   std::vector<double> want_half;

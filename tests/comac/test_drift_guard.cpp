@@ -12,6 +12,7 @@
 #include "comac/methods/runner.h"
 #include "comac/methods/runner/drift_guard.h"
 #include "comac/methods/runner/periodic_reset.h"
+#include "tests/comac/needs_simulator.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/test_support.h"
 
@@ -150,6 +151,7 @@ Tensor predicted(methods::Method& m, const data::Frame& f) { return m.predict(f)
 // built afresh: its prediction equals a new method's bit for bit, and differs from the
 // prediction of the same run without the reset (the learning did change the weights).
 TEST(PeriodicReset, ResetRestoresTheSourceModelExactly) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   models::SourceModel src = test::tiny_source(31);
   data::Stream stream = test::tiny_stream(8, "night", 7);
   data::Frame probe;
@@ -181,6 +183,7 @@ TEST(PeriodicReset, ResetRestoresTheSourceModelExactly) {
 // killed after 7 frames and resumed from its state gives the uninterrupted run's bits: curve,
 // resets and every signal of the guard.
 TEST(DriftGuard, KilledAndResumedRunGivesTheSameBits) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   models::SourceModel src = test::tiny_source(32);
   auto make = [&] { return methods::make_method("tent", src, tent_settings(), 1); };
   methods::RunOptions opt;

@@ -5,6 +5,7 @@
 
 #include "comac/methods/runner.h"
 #include "comac/methods/runner/realtime_clock.h"
+#include "tests/comac/needs_simulator.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/error_text.h"
 
@@ -67,6 +68,7 @@ class CountingMethod : public test::UniformMethod {
 }  // namespace
 
 TEST(RealtimeRun, AProfileDecidesWhichFramesAreAdaptedOn) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   CountingMethod m;
   data::Stream stream = test::tiny_stream(6);
   RunOptions opt;

@@ -6,6 +6,7 @@
 #include "autograd/tape.h"
 #include "comac/models/source_model.h"
 #include "comac/train/pretrain.h"
+#include "tests/comac/needs_simulator.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/test_support.h"
 
@@ -67,6 +68,7 @@ TEST(SourceModel, LoadingWithAnotherPresetNamesTheDifferences) {
 }
 
 TEST(Pretrain, LossFallsOnATinySourceStreamAndWritesAUsableCheckpoint) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   json::Value doc = json::parse(R"({
     "name": "tiny-pretrain", "classes": "s2s",
     "source_camera": [160, 48],

@@ -10,12 +10,14 @@
 #include "comac/util/json.h"
 #include "comac/util/trace.h"
 #include "tensor/threads.h"
+#include "tests/comac/needs_simulator.h"
 #include "tests/comac/method_fixtures.h"
 #include "tests/support/test_support.h"
 
 using namespace comac;
 
 TEST(Trace, EveryStageOfEveryFrameOnItsThread) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   const int threads_before = num_threads();
   set_num_threads(2);
   models::SourceModel src = test::tiny_source(3);

@@ -17,6 +17,7 @@
 #include "comac/data/kitti/scan_files.h"
 #include "comac/data/kitti/semantic_kitti.h"
 #include "comac/data/stream.h"
+#include "tests/comac/needs_simulator.h"
 #include "tests/support/error_text.h"
 #include "tests/support/test_support.h"
 
@@ -44,6 +45,7 @@ const char* kCalib =
 }  // namespace
 
 TEST(SemanticKittiLayout, SimulatedStreamRoundTrips) {
+  COMAC_SKIP_WITHOUT_SIMULATOR();
   const std::string root = test::temp_dir("sk-roundtrip");
   StreamOptions o;
   o.frames = 2;
