@@ -129,6 +129,9 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
                                   ${CMAKE_CURRENT_SOURCE_DIR}/reliability --laps 2 --window 120 --threads 2
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(SoakShort PROPERTIES LABELS soak-short TIMEOUT 900 RUN_SERIAL TRUE)
+  add_test(NAME SoakGuards COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability/soak_guards.sh $<TARGET_FILE:comac_cli>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(SoakGuards PROPERTIES LABELS soak-short TIMEOUT 900)
 endif()
 if(COMAC_TEST_SCOPE STREQUAL "all")
   add_test(NAME ThreadControl COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability/threads.sh $<TARGET_FILE:comac_cli>

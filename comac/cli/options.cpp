@@ -56,7 +56,7 @@ const Row kRows[] = {
     {"soak", V, "frames", "10000", "frames to adapt on"},
     {"soak", V, "laps", "", "adapt on this many passes of the replayed stream instead of --frames"},
     {"soak", V, "warmup", "lap", "frames before the steady state is measured ('lap': one pass of the stream)"},
-    {"soak", V, "window", "500", "frames per ms/frame window"},
+    {"soak", V, "window", "500", "frames per window (ms/frame and the xM mIoU of the window's frames)"},
     {"sim", V, "width", "0", "image width (0: as configured)"},
     {"sim", V, "height", "0", "image height (0: as configured)"},
     {"adapt,eval,sim", F, "reverse", "", "play the sequences in reverse order (the paper's 'rev' rows)"},
@@ -74,8 +74,8 @@ const Row kRows[] = {
     {"adapt", V, "state-every", "25", "frames between two state writes"},
     {"adapt", V, "collapse-guard", "0.95:20",
      "reset to the source model when one class takes FRACTION of the points for FRAMES frames (or off)"},
-    {"adapt", V, "reset-every", "0", "beyond the paper: reset to the source model every N frames (RDumb's fixed period; 0: off)"},
-    {"adapt", V, "drift-guard", "off", "beyond the paper: every EVERY frames compare the prediction with the never-adapted "
+    {"adapt,soak", V, "reset-every", "0", "beyond the paper: reset to the source model every N frames (RDumb's fixed period; 0: off)"},
+    {"adapt,soak", V, "drift-guard", "off", "beyond the paper: every EVERY frames compare the prediction with the never-adapted "
                                        "method's; reset when its EMA falls DROP below the early-run level (EVERY:DROP or off)"},
     {"adapt,soak", V, "headroom", "0.5",
      "tensor memory kept free beyond the largest frame, a fraction of it (tensor/storage.h)"},
@@ -120,6 +120,10 @@ const Row kRows[] = {
     {"adapt", F, "skip-existing", "",
      "do nothing when the results JSON exists already (rerunning a table plan runs only what is missing)"},
     {"soak", V, "json", "", "write the figures to this file (default: runs/soak.json)"},
+    {"soak", L, "plot", "",
+     "draw the xM mIoU of each window of these soak results (JSON files, NAME=FILE to name a line) into --png, "
+     "and stop (runs nothing)"},
+    {"soak", V, "png", "runs/soak_miou.png", "with --plot: the picture"},
     {"eval", V, "json", "", "write the scores as JSON to this file"},
     // Runs elsewhere and in parallel (table_plan.h, job_pool.h).
     {"table,sweep", V, "jobs", "1", "runs at once, each pinned to its own CPUs"},

@@ -139,7 +139,7 @@ data::Rgb8Image render_line_chart(const LineChart& c) {
     line(img, right + 12, ly + 3, right + 30, ly + 3, s.colour, 2);
     draw_text(img, right + 36, ly, s.name, black);
   }
-  draw_text(img, (left + right) / 2 - 18, c.height - 14, "frame", dark);
+  draw_text(img, (left + right) / 2 - 3 * static_cast<int64_t>(c.x_label.size()), c.height - 14, c.x_label, dark);
   return img;
 }
 

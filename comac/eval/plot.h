@@ -20,7 +20,7 @@ struct Series {
 };
 
 struct LineChart {
-  std::string title, y_label = "mIoU %";
+  std::string title, y_label = "mIoU %", x_label = "frame";
   std::vector<Series> series;
   std::vector<std::pair<int64_t, std::string>> marks;  // (frame index, label) at sequence starts
   int smooth = 5;  // moving average window (frames)
