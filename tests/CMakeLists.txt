@@ -77,8 +77,15 @@ endif()
 if(COMAC_TEST_SCOPE STREQUAL "all")
   add_executable(capi_example install/consumer_c.c)
   target_link_libraries(capi_example PRIVATE comac_capi m)
-  add_test(NAME CapiExample COMMAND capi_example ${PROJECT_SOURCE_DIR}/checkpoints/embedded/source.ckpt)
-  set_tests_properties(CapiExample PROPERTIES LABELS capi)
+  if(CMAKE_CROSSCOMPILING)
+    # Smaller configuration under emulation: one adapted frame of the embedded preset, not two
+    # (each is a whole CoMAC frame, about a minute under qemu).
+    add_test(NAME CapiExampleOneFrame COMMAND capi_example ${PROJECT_SOURCE_DIR}/checkpoints/embedded/source.ckpt 1)
+    set_tests_properties(CapiExampleOneFrame PROPERTIES LABELS capi)
+  else()
+    add_test(NAME CapiExample COMMAND capi_example ${PROJECT_SOURCE_DIR}/checkpoints/embedded/source.ckpt)
+    set_tests_properties(CapiExample PROPERTIES LABELS capi)
+  endif()
 endif()
 
 # Data portability (tests/portable): the committed checkpoint and a state and predictions

@@ -225,7 +225,9 @@ TEST(ComacAsync, EveryScoredReadingIsCopiedWithWhatItReads) {
     std::unique_ptr<Method> b = make_method("comac", source(), settings, 5);
     std::unique_ptr<Method> c = make_method("comac", source(), settings, 5);
     Rng rng(23);
-    for (int i = 0; i < 3; ++i) {
+    // Smaller configuration under emulation: one step before the copy instead of three.
+    const int steps = test::under_emulation() ? 1 : 3;
+    for (int i = 0; i < steps; ++i) {
       a->step(test::random_frame(rng));
       ag::tape().reset();
     }

@@ -2,6 +2,8 @@
 
 #include "comac/toy/toy_segmentation.h"
 
+#include "tests/support/test_support.h"
+
 using namespace comac;
 
 // End to end through conv2d, batch norm, ReLU, upsampling, concat, cross-entropy and Adam:
@@ -9,6 +11,9 @@ using namespace comac;
 TEST(ToyTraining, ReachesNinetyPercentHeldOutPixelAccuracy) {
   toy::ToyTrainConfig cfg;
   cfg.steps = 150;  // about 98% here; 90% leaves room for other seeds and builds
+  // Smaller configuration under emulation: 16 x 16 images instead of 32 x 32 (a quarter of the
+  // work; the task is the same).
+  if (test::under_emulation()) cfg.size = 16;
   toy::ToyTrainResult r = toy::train_toy(cfg);
   EXPECT_GE(r.heldout_accuracy, 0.90) << "loss " << r.final_loss;
 }

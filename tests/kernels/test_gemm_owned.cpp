@@ -47,8 +47,14 @@ Tensor run_reference(const Case& c, bool ta, bool tb, float alpha, float beta, i
 }  // namespace
 
 TEST(GemmOwned, SplitProblemsMatchReferenceAndAreThreadCountInvariant) {
-  for (const Case& c : kCases)
+  // Smaller configuration under emulation (the reference is a scalar loop nest): each case runs
+  // one of the four transpose / scale / padding variants in turn, so every variant still runs.
+  const bool smaller = test::under_emulation();
+  int index = 0;
+  for (const Case& c : kCases) {
+    const int variant = index++ % 4;
     for (int t = 0; t < 4; ++t) {
+      if (smaller && t != variant) continue;
       const bool ta = t & 1, tb = t & 2;
       const float alpha = t == 3 ? -0.75f : 1.0f, beta = t == 1 ? 0.5f : (t == 2 ? 1.0f : 0.0f);
       const int64_t pad = t == 2 ? 3 : 0;
@@ -61,6 +67,7 @@ TEST(GemmOwned, SplitProblemsMatchReferenceAndAreThreadCountInvariant) {
       // Float32 sums of K products in [-1, 1): error grows like sqrt(K) ulps of the row norm.
       EXPECT_LE(test::max_scaled_error(two, ref, 2e-6 * c.K, 1e-4), 1.0) << where;
     }
+  }
 }
 
 TEST(GemmOwned, InsideAParallelRegionEachCallIsSerialAndTheSame) {
