@@ -5,7 +5,8 @@
 # (`comac demo --frames 3`: an abort of the main job fails the run); the portable build
 # (COMAC_NATIVE=OFF, what a 128-bit-SIMD device gets) on the whole suite but the soak; the
 # libFuzzer targets for a bounded time (clang, COMAC_FUZZ); then the suite once more under
-# AddressSanitizer + UndefinedBehaviorSanitizer (COMAC_SANITIZE). Exit code is non-zero on any
+# AddressSanitizer + UndefinedBehaviorSanitizer (COMAC_SANITIZE); between the last two, the ARM
+# cross builds' core suites under qemu-user when the run is within its budget. Exit code is non-zero on any
 # failure; each phase prints its time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -47,6 +48,28 @@ for src in fuzz/fuzz_*.cpp; do fuzz_targets+=("$(basename "$src" .cpp)"); done
 cmake --build build-fuzz -j"$jobs" --target "${fuzz_targets[@]}"
 ./scripts/fuzz.sh "$fuzz_seconds" build-fuzz
 phase_done
+
+# ARM devices under qemu-user (scripts/cross.sh: Debian's cross toolchains and multiarch
+# packages, the device build without the simulator and LAME, statically linked tests): aarch64's
+# core suites and armhf's kernels and C API, each at one thread and the threaded tests at two,
+# then the embedded checkpoint's state and predictions recorded on x86-64 checked on the target
+# and the target's back here. Emulated time is no measurement. Budget: with the x86-64 phases
+# compiled from a cold cache (a change to a header everything includes: about 50 minutes on 2
+# cores) the cold cross builds would take the run past 80 minutes, so these phases run only when
+# the run has used less than COMAC_CI_ARM_BUDGET_S (1800 s) so far, and say so when they do not.
+arm_budget=${COMAC_CI_ARM_BUDGET_S:-1800}
+if (( SECONDS - t0 < arm_budget )); then
+  phase "aarch64 cross build under qemu-aarch64: tensor, kernels, sparse_conv, autograd, comac, capi"
+  COMAC_BUILD_JOBS=$jobs COMAC_CROSS_TWO_THREADS=threaded COMAC_NATIVE_BUILD=build \
+    ./scripts/cross.sh aarch64 tensor,kernels,sparse_conv,autograd,comac,capi
+  phase_done
+  phase "armhf cross build under qemu-arm: kernels, capi"
+  COMAC_BUILD_JOBS=$jobs COMAC_CROSS_TWO_THREADS=threaded COMAC_NATIVE_BUILD=build ./scripts/cross.sh armhf kernels,capi
+  phase_done
+else
+  echo "== ARM phases skipped: $(( SECONDS - t0 )) s used so far, over the ${arm_budget} s that leaves room for cold" \
+       "cross builds (run them alone: scripts/cross.sh aarch64; scripts/cross.sh armhf)"
+fi
 
 # Last, so that ctest's summary closes the log. The install test is left out: its consumer
 # project links the instrumented static libraries without the sanitizer runtimes.

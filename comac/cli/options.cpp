@@ -134,7 +134,7 @@ const Row kRows[] = {
     {"table", V, "comac", "build/bin/comac", "how the plan's lines call comac, from where they run"},
     {"table", L, "collect", "", "build the table from the results in these folders (runs nothing)"},
     {"table", F, "allow-mixed", "", "count results of another commit, checkpoint, settings or build (the table says so)"},
-    {"table", F, "no-rev", "", "skip the reversed rows (TENT, MMTTA-rs and CoMAC rev in the paper; Latte rev beyond it)"},
+    {"table", F, "no-rev", "", "skip the reversed rows (TENT, MMTTA-rs and CoMAC rev in the paper; Latte and comac-static rev beyond it)"},
     {"table", F, "ablations", "", "add the ablation and sensitivity variants of CoMAC (Fig. 3, Table 3) on s2s"},
     {"table", F, "only-ablations", "", "only the ablation table"},
     // Pre-training and the toy net.

@@ -139,8 +139,11 @@ Plan make_plan(const PlanRequest& q, const std::string& runs_dir) {
     if (q.main_rows)
       for (const std::string& m : q.methods) {
         cells.push_back(cell(b, m, m, display_name(m), eval::method_type(m), q.set, false, false));
-        // The paper's reversed rows, and Latte's (beyond the paper: its successor, same protocol).
-        if (q.reversed_rows && (m == "tent" || m == "mmtta_rs" || m == "comac" || m == "latte"))
+        // The paper's reversed rows, and Latte's and CoMAC-static's (beyond the paper: Latte is
+        // its successor, comac-static CoMAC without learning; same protocol). The bn tier has
+        // none: each frame is its own, so its reversed row is its forward one by construction.
+        if (q.reversed_rows &&
+            (m == "tent" || m == "mmtta_rs" || m == "comac" || m == "latte" || m == "comac-static"))
           cells.push_back(cell(b, m, m, display_name(m) + " rev", eval::method_type(m), q.set, true, false));
       }
     if (q.ablations && b == "s2s") {
