@@ -15,6 +15,7 @@ namespace {
 struct SoakCurve {
   std::string name;
   int64_t window = 0;
+  double run_miou = 0;          // the whole run's xM mIoU, percent
   std::vector<double> miou;     // per window, percent
   std::vector<int64_t> resets;  // frames after which the method was reset
 };
@@ -27,6 +28,7 @@ SoakCurve read_curve(const std::string& input) {
   COMAC_CHECK(v.has("xm_miou_windows") && v.has("window"), "comac soak --plot: ", path,
               " has no per-window mIoU (xm_miou_windows, window): a soak result of an older comac?");
   c.window = v.at("window").as_int();
+  c.run_miou = v.at("xm_miou").as_number();
   for (const json::Value& x : v.at("xm_miou_windows").as_array()) c.miou.push_back(x.as_number());
   if (v.has("resets"))
     for (const json::Value& x : v.at("resets").as_array()) c.resets.push_back(x.as_int());
@@ -86,6 +88,23 @@ void plot_soaks(const std::vector<std::string>& inputs, const std::string& png) 
   }
   std::printf("comac soak --plot: %s and %s (%zu curves, %zu windows)\n", png.c_str(), csv.string().c_str(),
               curves.size(), windows);
+  // Against the first curve (e.g. Source), window by window over the windows both have.
+  const SoakCurve& ref = curves[0];
+  std::printf("\n| run | xM mIoU, whole run | mean of windows | worst window - %s (window) | windows below %s | "
+              "resets |\n|---|---|---|---|---|---|\n",
+              ref.name.c_str(), ref.name.c_str());
+  for (const SoakCurve& c : curves) {
+    double mean = 0, worst = INFINITY;
+    size_t worst_at = 0, below = 0, n = std::min(c.miou.size(), ref.miou.size());
+    for (double x : c.miou) mean += x / static_cast<double>(c.miou.size());
+    for (size_t w = 0; w < n; ++w) {
+      const double d = c.miou[w] - ref.miou[w];
+      if (d < worst) worst = d, worst_at = w;
+      below += d < 0;
+    }
+    std::printf("| %s | %.2f | %.2f | %+.2f (%zu) | %zu of %zu | %zu |\n", c.name.c_str(), c.run_miou, mean, worst,
+                worst_at + 1, below, n, c.resets.size());
+  }
 }
 
 }  // namespace comac::cli
