@@ -50,14 +50,14 @@ cmake --build build-fuzz -j"$jobs" --target "${fuzz_targets[@]}"
 phase_done
 
 # ARM devices under qemu-user (scripts/cross.sh: Debian's cross toolchains and multiarch
-# packages, the device build without the simulator and LAME, statically linked tests): aarch64's
-# core suites and armhf's kernels and C API, each at one thread and the threaded tests at two,
-# then the embedded checkpoint's state and predictions recorded on x86-64 checked on the target
-# and the target's back here. Emulated time is no measurement. Budget: with the x86-64 phases
-# compiled from a cold cache (a change to a header everything includes: about 50 minutes on 2
-# cores) the cold cross builds would take the run past 80 minutes, so these phases run only when
-# the run has used less than COMAC_CI_ARM_BUDGET_S (1800 s) so far, and say so when they do not.
-arm_budget=${COMAC_CI_ARM_BUDGET_S:-1800}
+# packages, the device build without the simulator and LAME): aarch64's core suites and armhf's
+# kernels and C API, each at one thread and the threaded tests at two, then the embedded
+# checkpoint's state and predictions recorded on x86-64 checked on the target and the target's
+# back here. Emulated time is no measurement. Budget: the two phases take about 40 minutes on 2
+# cores, and with the x86-64 phases compiled from a cold cache (a change to a header everything
+# includes: about 50 minutes) the run would pass 90, so they run only when the run has used less
+# than COMAC_CI_ARM_BUDGET_S (1200 s) so far (a warm cache: about 17 minutes), and say so when not.
+arm_budget=${COMAC_CI_ARM_BUDGET_S:-1200}
 if (( SECONDS - t0 < arm_budget )); then
   phase "aarch64 cross build under qemu-aarch64: tensor, kernels, sparse_conv, autograd, comac, capi"
   COMAC_BUILD_JOBS=$jobs COMAC_CROSS_TWO_THREADS=threaded COMAC_NATIVE_BUILD=build \
