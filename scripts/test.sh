@@ -53,8 +53,9 @@ phase_done
 # packages, the device build without the simulator and LAME): aarch64's core suites and armhf's
 # kernels and C API, each at one thread and the threaded tests at two, then the embedded
 # checkpoint's state and predictions recorded on x86-64 checked on the target and the target's
-# back here. Emulated time is no measurement. Budget: the two phases take about 40 minutes on 2
-# cores, and with the x86-64 phases compiled from a cold cache (a change to a header everything
+# back here. Emulated time is no measurement. Budget: the two phases took 28 + 21 minutes on 2
+# cores here (armhf from a cold cache, both beside another job), and with the x86-64 phases compiled
+# from a cold cache (a change to a header everything
 # includes: about 50 minutes) the run would pass 90, so they run only when the run has used less
 # than COMAC_CI_ARM_BUDGET_S (1200 s) so far (a warm cache: about 17 minutes), and say so when not.
 arm_budget=${COMAC_CI_ARM_BUDGET_S:-1200}
