@@ -61,9 +61,10 @@ ConvAlgo resolve(ConvAlgo algo, const Conv2dShape& s, const ConvInput& in, bool 
 work::Work pass_work(const Conv2dShape& s, const ConvInput& in, bool reads_input, int64_t floats) {
   const int64_t pixels = in.pixels ? in.pixels->count : s.N * s.Ho() * s.Wo();
   const int64_t preop_values = in.preop && reads_input ? s.N * (s.Ci - in.head_channels) * s.H * s.W : 0;
-  return {2 * pixels * s.Co * s.Ci * s.Kh * s.Kw + 3 * preop_values,
-          work::kFloat * (floats + (in.pixels ? 2 * pixels : 0) +
-                          (in.preop && reads_input ? 2 * (s.Ci - in.head_channels) : 0))};
+  return work::contraction(pixels * s.Co * s.Ci * s.Kh * s.Kw,
+                           work::kFloat * (floats + (in.pixels ? 2 * pixels : 0) +
+                                           (in.preop && reads_input ? 2 * (s.Ci - in.head_channels) : 0)),
+                           3 * preop_values);
 }
 // The output's floats: the map, or the pixel list's rows.
 int64_t y_floats(const Conv2dShape& s, const ConvInput& in) {

@@ -16,7 +16,7 @@ namespace {
 // 2 FLOPs per multiply-add (2x2 taps per input pixel and channel pair), the bias's adds not
 // counted; bytes: the two arrays read and the one written (twice when accumulated).
 work::Work pass_work(const ConvTranspose2dShape& s, int64_t floats) {
-  return {2 * s.N * s.H * s.W * s.Ci * s.Co * 4, work::kFloat * floats};
+  return work::contraction(s.N * s.H * s.W * s.Ci * s.Co * 4, work::kFloat * floats);
 }
 constexpr int64_t kTapBudget = 64 * 1024;  // floats of the band's [4 Co, P] tap matrix (256 KB)
 constexpr int64_t kMinPixels = 128;        // input pixels per band at least (GEMM width)

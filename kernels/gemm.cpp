@@ -134,8 +134,8 @@ void run_plan(const Plan& p, const float* lhs, Index lhs_ld, const float* rhs, I
 void gemm(float* C, const float* A, const float* B, const GemmDims& d) {
   check_dims(d);
   // 2 M N K FLOPs; A and B read, C written (and read first unless beta == 0).
-  work::Count counted({2 * d.M * d.N * d.K,
-                     work::kFloat * (d.M * d.K + d.K * d.N + (d.beta == 0.0f ? 1 : 2) * d.M * d.N)});
+  work::Count counted(
+      work::contraction(d.M * d.N * d.K, work::kFloat * (d.M * d.K + d.K * d.N + (d.beta == 0.0f ? 1 : 2) * d.M * d.N)));
   if (d.M == 0 || d.N == 0) return;
   const int64_t ldc = ld_or(d.ldc, d.N);
   if (d.K == 0 || d.alpha == 0.0f) {

@@ -70,8 +70,12 @@ def basic_block(P, pre, x, stride):
     return F.relu(out + x)
 
 
-def net2d_forward(P, image, pixels):
-    """image [3, H, W] float, pixels [N, 2] (row, col) -> (features [N, w0], logits [N, C])."""
+def net2d_forward(P, image, pixels, last_conv_at_pixels=False):
+    """image [3, H, W] float, pixels [N, 2] (row, col) -> (features [N, w0], logits [N, C]).
+
+    last_conv_at_pixels: the last 3x3 conv evaluated at the pixels only (an unfold there and a
+    matrix product, as comac's Net2D runs it) instead of on the whole map and read there: the
+    same function, what FLOP counters then count (peers/flops_check.py)."""
     H, W = image.shape[1], image.shape[2]
     Hp, Wp = (H + 15) // 16 * 16, (W + 15) // 16 * 16
     x = F.pad(image[None], (0, Wp - W, 0, Hp - H))
@@ -84,14 +88,19 @@ def net2d_forward(P, image, pixels):
             b += 1
         if s < 3:
             e.append(x)
+    px = torch.as_tensor(pixels, dtype=torch.long)
     for s in (3, 2, 1, 0):
         d = f"net.dec{s}"
         up = F.conv_transpose2d(x, P[d + ".up.weight"], P[d + ".up.bias"], stride=2)
         x = torch.cat([e[s], F.relu(bn2d(P, d + ".up_bn", up))], 1)
-        x = F.conv2d(x, P[d + ".conv.weight"], P[d + ".conv.bias"], padding=1)
+        w, b = P[d + ".conv.weight"], P[d + ".conv.bias"]
+        if s == 0 and last_conv_at_pixels:
+            cols = F.unfold(x, 3, padding=1)[0][:, px[:, 0] * x.shape[3] + px[:, 1]]  # [Ci 9, N]
+            feats = (w.reshape(w.shape[0], -1) @ cols).t() + b
+            return feats, F.linear(feats, P["head.weight"], P["head.bias"])
+        x = F.conv2d(x, w, b, padding=1)
         if s > 0:
             x = F.relu(bn2d(P, d + ".conv_bn", x))
-    px = torch.as_tensor(pixels, dtype=torch.long)
     feats = x[0][:, px[:, 0], px[:, 1]].t().contiguous()
     return feats, F.linear(feats, P["head.weight"], P["head.bias"])
 

@@ -3,7 +3,9 @@
 # static core libraries' size, the C API example's stripped size as built (comac linked
 # statically, the C and C++ runtimes, OpenMP and libpng dynamically) and linked fully static
 # (-static: one file to copy to a board), and the example's peak resident memory over FRAMES
-# frames of the embedded preset's checkpoint (sensor frames of POINTS points, a 240 x 151 image).
+# frames of the embedded preset's checkpoint (sensor frames of POINTS points, a 240 x 151 image):
+# the adapter alone (the example's `sync` run) and with its three frames in the asynchronous
+# mode after them (which holds three predicting copies of the method besides the adapter).
 # Under qemu-user the peak is qemu's own resident set, which holds the guest's pages plus the
 # emulator's (its translator and code cache): an upper bound on the board's.
 #
@@ -41,10 +43,15 @@ link=$(cd "$build" && ninja -t commands capi_example | tail -n 1 | sed -E 's#/li
 "$strip" "$tmp/static"
 
 # Peak RSS: GNU time's maximum resident set of the process (qemu's, under emulation).
-/usr/bin/time -f '%M' -o "$tmp/rss" env COMAC_THREADS="${COMAC_THREADS:-2}" OMP_WAIT_POLICY=PASSIVE $emulator "$tmp/static" "$ckpt" "$frames" "$points" \
-  >"$tmp/run.log" || { echo "footprints: the example failed:" >&2; cat "$tmp/run.log" >&2; exit 1; }
+peak() {  # peak() OUT [sync]: runs the example, its maximum resident KiB into OUT
+  /usr/bin/time -f '%M' -o "$1" env COMAC_THREADS="${COMAC_THREADS:-2}" OMP_WAIT_POLICY=PASSIVE $emulator \
+    "$tmp/static" "$ckpt" "$frames" "$points" ${2:-} >"$tmp/run.log" ||
+    { echo "footprints: the example failed:" >&2; cat "$tmp/run.log" >&2; exit 1; }
+}
+peak "$tmp/rss_async"
+peak "$tmp/rss" sync
 in_view=$(sed -n 's/^\([0-9]*\) of .* points in view$/\1/p' "$tmp/run.log")
-printf '{"build": "%s", "arch": "%s", "compiler": "%s", "core_static_libs_bytes": %d, "example_stripped_bytes": %d, "example_static_stripped_bytes": %d, "frames": %d, "points": %d, "points_in_view": %s, "threads": %s, "peak_rss_kib": %d, "emulated": %s}\n' \
+printf '{"build": "%s", "arch": "%s", "compiler": "%s", "core_static_libs_bytes": %d, "example_stripped_bytes": %d, "example_static_stripped_bytes": %d, "frames": %d, "points": %d, "points_in_view": %s, "threads": %s, "peak_rss_kib": %d, "peak_rss_with_async_kib": %d, "emulated": %s}\n' \
   "$build" "$(cache COMAC_MARCH)" "$("$cxx" -dumpfullversion) $(basename "$cxx")" "$core_bytes" "$(stat -c %s "$tmp/dynamic")" \
-  "$(stat -c %s "$tmp/static")" "$frames" "$points" "${in_view:-null}" "${COMAC_THREADS:-2}" "$(cat "$tmp/rss")" \
+  "$(stat -c %s "$tmp/static")" "$frames" "$points" "${in_view:-null}" "${COMAC_THREADS:-2}" "$(cat "$tmp/rss")" "$(cat "$tmp/rss_async")" \
   "$([ -n "$emulator" ] && echo true || echo false)"

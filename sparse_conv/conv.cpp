@@ -157,7 +157,7 @@ constexpr int64_t kWeightChunk = 2048;  // pairs per GEMM of the weight gradient
 // counts twice) and the listed pairs' two int32 indices (the identity offset lists none).
 work::Work pass_work(const RuleView& v, const ConvDims& d, int64_t floats) {
   const int64_t pairs = v.pairs(), listed = pairs - (v.identity_weight >= 0 ? v.n_out : 0);
-  return {2 * pairs * d.cin * d.cout, work::kFloat * (floats + 2 * listed)};
+  return work::contraction(pairs * d.cin * d.cout, work::kFloat * (floats + 2 * listed));
 }
 
 }  // namespace

@@ -16,9 +16,13 @@ namespace comac::work {
 struct Work {
   int64_t flops = 0;
   int64_t bytes = 0;
+  // Of `flops`, those in the multiply-adds of contractions (convolutions, sparse convolutions,
+  // linear layers, GEMMs): what PyTorch's FlopCounterMode counts, the rest being element work.
+  int64_t contraction_flops = 0;
   Work& operator+=(const Work& o) {
     flops += o.flops;
     bytes += o.bytes;
+    contraction_flops += o.contraction_flops;
     return *this;
   }
   friend Work operator+(Work a, const Work& b) { return a += b; }
@@ -30,6 +34,12 @@ constexpr int64_t kFloat = 4;  // bytes per float32 (and per int32 index)
 // `arrays_written` (an accumulated array counts as one of each).
 inline Work per_element(int64_t n, int64_t flops_each, int64_t arrays_read, int64_t arrays_written) {
   return {n * flops_each, n * kFloat * (arrays_read + arrays_written)};
+}
+
+// A contraction's `macs` multiply-adds (2 FLOPs each), plus `extra_flops` of element work done
+// on the way (a fused pre-op), moving `bytes`.
+inline Work contraction(int64_t macs, int64_t bytes, int64_t extra_flops = 0) {
+  return {2 * macs + extra_flops, bytes, 2 * macs};
 }
 
 namespace detail {

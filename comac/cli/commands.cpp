@@ -24,6 +24,7 @@ int cmd_soak(int argc, char** argv);
 int cmd_settings(int argc, char** argv);
 int cmd_export_frame(int argc, char** argv);
 int cmd_peak(int argc, char** argv);
+int cmd_flops(int argc, char** argv);
 
 const std::vector<Command>& commands() {
   static const std::vector<Command> list = {
@@ -38,6 +39,7 @@ const std::vector<Command>& commands() {
       {"sim", "render a benchmark stream (sim-kitti, s2s, s2w): pictures, PLY, SemanticKITTI layout", cmd_sim},
       {"export-frame", "one stream frame and CoMAC's state before it, as checkpoints (for the PyTorch reference)", cmd_export_frame},
       {"peak", "the host's measured ceilings for the roofline: GEMM GFLOP/s and triad GB/s at 1 and 2 threads", cmd_peak},
+      {"flops", "FLOPs and bytes of one forward of a preset's 2D and 3D networks on a frame (the roofline's counter)", cmd_flops},
       {"train-toy", "train a small 2D segmentation net on a synthetic task (engine smoke test)", cmd_train_toy},
   };
   return list;

@@ -28,7 +28,7 @@ void check_args(const int32_t* cls, int64_t n, int64_t k, float temperature) {
 // the classes read, w written.
 void centroid_weight_forward(float* w, const float* z, const float* centroids, const int32_t* cls, int64_t n,
                              int64_t f, int64_t k, float temperature) {
-  work::Count counted({2 * n * k * f + 5 * n * k + n, work::kFloat * (n * f + k * f + 2 * n)});
+  work::Count counted(work::contraction(n * k * f, work::kFloat * (n * f + k * f + 2 * n), 5 * n * k + n));
   check_args(cls, n, k, temperature);
   const int64_t tiles = (n + kTile - 1) / kTile;
 #pragma omp parallel for num_threads(comac::threads_for(n * k * f, 1 << 16)) schedule(static)

@@ -53,8 +53,9 @@ double row_norm(const float* x, int64_t f) {
 double class_contrastive_forward_backward(float* da, float dloss, const float* a, const int32_t* cls,
                                           const float* q, int64_t m, int64_t f, int64_t k, int64_t nq,
                                           const ContrastiveArgs& args) {
-  work::Count counted({3 * k * nq * f + 2 * m * f + (2 * f + 3) * m * k * nq + (da ? 2 * m * k * nq * f : 0),
-                     work::kFloat * (m * f + m + k * nq * f + (da ? 2 * m * f : 0))});
+  work::Count counted(work::contraction(m * k * nq * f * (da ? 2 : 1),  // the similarities (and their gradient)
+                                       work::kFloat * (m * f + m + k * nq * f + (da ? 2 * m * f : 0)),
+                                       3 * k * nq * f + 2 * m * f + 3 * m * k * nq));
   check_inputs(cls, m, k, nq, args);
   if (m == 0) return 0.0;
   const bool grad = da != nullptr;

@@ -3,7 +3,10 @@
  * argv[1], pushes a hand-made frame (a pinhole camera looking along the LiDAR's x axis, points
  * around the sensor, some out of view), steps `frames` times (argv[2], default 2) with `points`
  * points (argv[3], default 2000, at most MAX_N) and checks the labels and probabilities, and
- * that a misuse is an error code with a message. Exit 0 when every check holds. */
+ * that a misuse is an error code with a message; then three frames in the asynchronous mode,
+ * unless argv[4] is "sync" (the adapter alone: what scripts/footprints.sh measures the resident
+ * memory of; the asynchronous mode holds three predicting copies of the method besides).
+ * Exit 0 when every check holds. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -36,13 +39,14 @@ int main(int argc, char** argv) {
   comac_adapter* a = NULL;
   char msg[32];
   int64_t i, in_view = 0, labelled = 0;
-  int k, c, classes, rows_ok = 1, frames = 2, N = 2000;
+  int k, c, classes, rows_ok = 1, frames = 2, N = 2000, async = 1;
 
-  if (argc < 2 || argc > 4 || (argc > 2 && (frames = atoi(argv[2])) < 1) ||
-      (argc > 3 && ((N = atoi(argv[3])) < 200 || N > MAX_N))) {
-    fprintf(stderr, "usage: consumer_c source.ckpt [frames >= 1 [points in 200..%d]]\n", MAX_N);
+  if (argc < 2 || argc > 5 || (argc > 2 && (frames = atoi(argv[2])) < 1) ||
+      (argc > 3 && ((N = atoi(argv[3])) < 200 || N > MAX_N)) || (argc > 4 && strcmp(argv[4], "sync") != 0)) {
+    fprintf(stderr, "usage: consumer_c source.ckpt [frames >= 1 [points in 200..%d [sync]]]\n", MAX_N);
     return 2;
   }
+  if (argc > 4) async = 0;
   for (i = 0; i < N; ++i) {
     points[4 * i] = uniform(-10, 30);
     points[4 * i + 1] = uniform(-15, 15);
@@ -85,13 +89,15 @@ int main(int argc, char** argv) {
             strstr(comac_last_error(a), msg) != NULL,
         "a wrong n is an invalid argument naming it");
   /* The asynchronous mode: predict at once, adapt on the adapter's own thread. */
-  check(comac_adapter_set_async(a, 1) == COMAC_OK, "set_async on");
-  for (k = 0; k < 3; ++k) {
-    check(comac_adapter_push_frame(a, points, N, 4, image, H, W, P, Tr) == COMAC_OK, "push_frame (async)");
-    check(comac_adapter_step(a) == COMAC_OK, "step (async)");
+  if (async) {
+    check(comac_adapter_set_async(a, 1) == COMAC_OK, "set_async on");
+    for (k = 0; k < 3; ++k) {
+      check(comac_adapter_push_frame(a, points, N, 4, image, H, W, P, Tr) == COMAC_OK, "push_frame (async)");
+      check(comac_adapter_step(a) == COMAC_OK, "step (async)");
+    }
+    check(comac_adapter_labels(a, COMAC_MODALITY_FUSED, labels, N) == COMAC_OK, "labels (async)");
+    check(comac_adapter_set_async(a, 0) == COMAC_OK, "set_async off");
   }
-  check(comac_adapter_labels(a, COMAC_MODALITY_FUSED, labels, N) == COMAC_OK, "labels (async)");
-  check(comac_adapter_set_async(a, 0) == COMAC_OK, "set_async off");
   comac_adapter_destroy(a);
   printf("comac C API consumer: %d failure(s)\n", failures);
   return failures == 0 ? 0 : 1;

@@ -44,6 +44,8 @@ TEST(WorkCount, GemmByHand) {
   // 3 x 5 outputs of 7 multiply-adds: 105 multiply-adds, 210 FLOPs; A 21, B 35, C 15 floats.
   EXPECT_EQ(counted([&] { gemm(c.data(), a.data(), b.data(), {.M = 3, .N = 5, .K = 7}); }).flops, 210);
   EXPECT_EQ(counted([&] { gemm(c.data(), a.data(), b.data(), {.M = 3, .N = 5, .K = 7}); }).bytes, 4 * (21 + 35 + 15));
+  // All of a GEMM's FLOPs are in its contraction (FlopCounterMode's mm: 2 M N K).
+  EXPECT_EQ(counted([&] { gemm(c.data(), a.data(), b.data(), {.M = 3, .N = 5, .K = 7}); }).contraction_flops, 210);
   // beta = 1 reads C too.
   EXPECT_EQ(counted([&] { gemm(c.data(), a.data(), b.data(), {.M = 3, .N = 5, .K = 7, .beta = 1.0f}); }).bytes,
             4 * (21 + 35 + 30));
@@ -61,6 +63,7 @@ TEST(WorkCount, Conv2dByHandWhicheverAlgorithm) {
     SCOPED_TRACE(conv_algo_name(algo));
     const work::Work f = counted([&] { conv2d_forward(y.data(), {.x = x.data()}, w.data(), b.data(), s, algo); });
     EXPECT_EQ(f.flops, 13824);
+    EXPECT_EQ(f.contraction_flops, 13824);  // the bias's adds are not counted
     EXPECT_EQ(f.bytes, 4 * 560);
   }
   // The gradients: the same multiply-adds each; dx (192) and dw (108), db (4) accumulated.
@@ -92,6 +95,14 @@ TEST(WorkCount, StridedConvAndPixelList) {
   });
   EXPECT_EQ(p.flops, 2 * 3 * 5 * 18);
   EXPECT_EQ(p.bytes, 4 * (162 + 90 + 15) + 4 * 6);
+  // With a fused BN + ReLU pre-op on the input: 3 FLOPs per input value (162) on top, which are
+  // element work, not the contraction's.
+  const float scale[2] = {0.5f, 2.0f}, shift[2] = {0.1f, -0.2f};
+  const work::Work q = counted([&] {
+    conv2d_forward(y.data(), {.x = x.data(), .preop = BnReluPreop{scale, shift}}, w.data(), nullptr, s);
+  });
+  EXPECT_EQ(q.flops, 2 * 25 * 5 * 18 + 3 * 162);
+  EXPECT_EQ(q.contraction_flops, 2 * 25 * 5 * 18);
 }
 
 TEST(WorkCount, ElementKernelsByHand) {
@@ -102,6 +113,7 @@ TEST(WorkCount, ElementKernelsByHand) {
   float mean[3], var[3];
   const work::Work bn = counted([&] { batch_norm_stats(mean, var, x.data(), {2, 3, 4}); });
   EXPECT_EQ(bn.flops, 72);
+  EXPECT_EQ(bn.contraction_flops, 0);  // element work only
   EXPECT_EQ(bn.bytes, 4 * (24 + 6));
   // Softmax over [3, 4]: a max, a subtract, an exp, an add and a scale per value (60); z read,
   // p written.
@@ -140,6 +152,7 @@ TEST(WorkCount, ComacKernelsByHand) {
   float wout[4];
   const work::Work cw = counted([&] { centroid_weight_forward(wout, zf.data(), c.data(), cls, 4, 3, 2); });
   EXPECT_EQ(cw.flops, 92);
+  EXPECT_EQ(cw.contraction_flops, 48);  // the dot products
   EXPECT_EQ(cw.bytes, 4 * 26);
 }
 

@@ -70,6 +70,7 @@ TEST(SparseConvWorkCount, SubmanifoldPassesMatchBruteForcePairs) {
   EXPECT_EQ(fwd.flops, 2 * pairs * cin * cout);
   EXPECT_EQ(bin.flops, 2 * pairs * cin * cout);
   EXPECT_EQ(bw.flops, 2 * pairs * cin * cout);
+  EXPECT_EQ(fwd.contraction_flops, fwd.flops);  // all of a sparse conv's FLOPs are its multiply-adds
   EXPECT_EQ(fwd.bytes, 4 * (n * cin + 27 * cin * cout + n * cout) + rulebook);
   EXPECT_EQ(bin.bytes, 4 * (n * cout + 27 * cin * cout + 2 * n * cin) + rulebook);
   EXPECT_EQ(bw.bytes, 4 * (n * cin + n * cout + 2 * 27 * cin * cout) + rulebook);
