@@ -144,6 +144,22 @@ void write_diagnostics_plots(const std::string& path_accuracy, const std::string
   data::write_png_rgb8(path_queues, eval::render_line_chart(queues));
 }
 
+void write_drift_plot(const std::string& path, const methods::RunResult& r) {
+  eval::LineChart c;
+  c.title = r.method + ": drift guard signals (%), resets marked R (beyond the paper)";
+  c.y_label = "%";
+  const std::pair<const char*, const std::vector<double>*> series[3] = {
+      {"xM mIoU", &r.frame_miou}, {"agreement EMA", &r.drift_ema}, {"confidence", &r.frame_confidence}};
+  for (const auto& [name, xs] : series) {
+    eval::Series s{name, {}, eval::series_colour(c.series.size())};
+    for (double v : *xs) s.values.push_back(std::isnan(v) ? NAN : 100.0 * v);
+    c.series.push_back(s);
+  }
+  for (int64_t f : r.resets) c.marks.push_back({f, "R"});
+  c.smooth = std::max<int>(3, static_cast<int>(r.frame_miou.size() / 120));
+  data::write_png_rgb8(path, eval::render_line_chart(c));
+}
+
 void write_miou_plot(const std::string& path, const std::vector<methods::RunResult>& rows, const std::string& title) {
   eval::LineChart c;
   c.title = title;

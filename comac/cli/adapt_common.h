@@ -38,6 +38,9 @@ json::Value read_async_schedules(const std::string& path);
 // set (path_accuracy) and the queues' pseudo-source share and age (path_queues).
 void write_diagnostics_plots(const std::string& path_accuracy, const std::string& path_queues,
                              const methods::RunResult& r);
+// The drift guard's signals of one run (agreement EMA, confidence, the frame's xM mIoU, all in
+// %), its resets marked "R" (beyond the paper).
+void write_drift_plot(const std::string& path, const methods::RunResult& r);
 // The mIoU-over-time chart of several runs (xM, per frame, smoothed), sequence starts marked.
 void write_miou_plot(const std::string& path, const std::vector<methods::RunResult>& rows, const std::string& title);
 // The paper's Table 1 rows of finished runs, labelled by method: adapt and demo print and

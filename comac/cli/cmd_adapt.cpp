@@ -124,6 +124,8 @@ int cmd_adapt(int argc, char** argv) {
     if (!r.diagnostics.empty())
       write_diagnostics_plots(out + "/" + stem + "_" + r.method + "_diagnostics.png",
                               out + "/" + stem + "_" + r.method + "_queues.png", r);
+  for (const auto& r : rows)  // the drift guard's signals (beyond the paper), when it watched
+    if (!r.drift_agreement.empty()) write_drift_plot(out + "/" + stem + "_" + r.method + "_drift.png", r);
   std::printf("\nwrote %s/%s.{json,csv,md}\n", out.c_str(), stem.c_str());
   return 0;
 }

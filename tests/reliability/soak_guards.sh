@@ -10,6 +10,7 @@
 #   The exit status (which includes the ms/frame check, timing on a shared host) is not the test:
 #   the JSON's memory and allocation figures are.
 #   - --plot draws the windows of several results (PNG + CSV) and refuses a result without them.
+#   - comac adapt --drift-guard draws the guard's per-frame signals (<name>_<method>_drift.png).
 set -euo pipefail
 comac=$1
 tmp=$(mktemp -d)
@@ -58,4 +59,8 @@ if "$comac" soak --plot "$tmp/old.json" --png "$tmp/x.png" 2> "$tmp/err"; then e
 grep -q "old.json has no per-window mIoU" "$tmp/err" || { cat "$tmp/err"; exit 1; }
 if "$comac" soak "${short[@]}" --drift-guard 5 2> "$tmp/err"; then echo "--drift-guard 5 was taken"; exit 1; fi
 grep -q "expected EVERY:DROP" "$tmp/err" || { cat "$tmp/err"; exit 1; }
+# comac adapt draws the watching guard's signals (frame mIoU, agreement EMA, confidence).
+"$comac" adapt --method comac --bench s2s --ckpt "$ckpt" --frames 2 --drift-guard 1:0.99 --out "$tmp/adapt" --name dg \
+  --threads 1 >/dev/null
+test -s "$tmp/adapt/dg_comac_drift.png" || { echo "comac adapt --drift-guard wrote no signals picture"; exit 1; }
 echo "soak guards: ok"
