@@ -94,7 +94,18 @@ message(STATUS "comac: simulator ${COMAC_WITH_SIM}, LAME ${COMAC_WITH_LAME}, com
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
-find_package(PNG REQUIRED)
+# libpng is the comac layer's (its pictures). A target without it (riscv64 on Debian 12, which
+# has no riscv64 packages) can still build and test the tensor and kernels layers:
+# COMAC_TEST_SCOPE=kernels then leaves out the layers above them and the install.
+find_package(PNG)
+set(comac_all_layers ON)
+if(NOT PNG_FOUND)
+  if(NOT COMAC_TEST_SCOPE STREQUAL "kernels")
+    message(FATAL_ERROR "libpng was not found (install libpng-dev), or configure with -DCOMAC_TEST_SCOPE=kernels for the tensor and kernels layers only")
+  endif()
+  set(comac_all_layers OFF)
+  message(STATUS "comac: no libpng: the tensor and kernels layers only (COMAC_TEST_SCOPE=kernels)")
+endif()
 
 # Flags every comac target shares (kept off the exported interface except the arch flag).
 add_library(comac_build_flags INTERFACE)
@@ -138,15 +149,17 @@ include(cmake/comac_library.cmake)
 # ---- the layers, each one library, imports pointing down only ---------------
 add_subdirectory(tensor)
 add_subdirectory(kernels)
-add_subdirectory(sparse_conv)
-add_subdirectory(autograd)
-add_subdirectory(comac)
+if(comac_all_layers)
+  add_subdirectory(sparse_conv)
+  add_subdirectory(autograd)
+  add_subdirectory(comac)
+endif()
 
 if(COMAC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-if(COMAC_BUILD_BENCH)
+if(COMAC_BUILD_BENCH AND comac_all_layers)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
@@ -155,6 +168,9 @@ if(COMAC_FUZZ)
 endif()
 
 # ---- install as a CMake package: find_package(comac [COMPONENTS core sim lame capi]) ----
+if(NOT comac_all_layers)
+  return()  # a kernels-only build installs nothing
+endif()
 # One export set per part, so that the package config loads comac::sim only where Embree is
 # found and comac::lame only where CHOLMOD is (cmake/comacConfig.cmake.in).
 include(CMakePackageConfigHelpers)

@@ -4,6 +4,7 @@
 # toolchain file sets CMAKE_CROSSCOMPILING_EMULATOR), once at one thread and once at two.
 #
 #   scripts/cross.sh aarch64|armhf [all|SUITES]
+#   scripts/cross.sh riscv64 [tensor,kernels]
 #
 # SUITES: which suites to build and run, comma-separated, of tensor, kernels, sparse_conv,
 # autograd, comac (the methods on generated frames and the C API's gtests) and capi (the C API
@@ -14,6 +15,9 @@
 # target's state and predictions, the way back. Installs what is missing (apt, idempotent:
 # nothing is asked of apt on a machine that has it all). Release, without the simulator or
 # LAME (COMAC_WITH_SIM=OFF, COMAC_WITH_LAME=OFF), no benchmarks; build-<target>/ in the checkout.
+# riscv64: Debian 12 has no riscv64 packages to link the layers above the kernels against (no
+# libpng:riscv64), so its build is the tensor and kernels layers and suites only
+# (COMAC_TEST_SCOPE=kernels), with GoogleTest cross-built here from the host's sources.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 target=${1:-}
@@ -21,20 +25,34 @@ suites=${2:-all}
 case "$target" in
   aarch64) deb=arm64 triple=aarch64-linux-gnu qemu=qemu-aarch64 ;;
   armhf) deb=armhf triple=arm-linux-gnueabihf qemu=qemu-arm ;;
-  *) echo "usage: scripts/cross.sh aarch64|armhf [all|tensor,kernels,sparse_conv,autograd,comac,capi]" >&2; exit 2 ;;
+  riscv64) deb="" triple=riscv64-linux-gnu qemu=qemu-riscv64 ;;
+  *) echo "usage: scripts/cross.sh aarch64|armhf [all|tensor,kernels,sparse_conv,autograd,comac,capi]" >&2
+     echo "       scripts/cross.sh riscv64 [tensor,kernels]" >&2; exit 2 ;;
 esac
+if [ -z "$deb" ]; then
+  [ "$suites" = all ] && suites=tensor,kernels
+  IFS=, read -ra asked <<<"$suites"
+  for s in "${asked[@]}"; do
+    [ "$s" = tensor ] || [ "$s" = kernels ] ||
+      { echo "cross: $target builds the tensor and kernels suites only (no $target packages to link '$s' against)" >&2; exit 2; }
+  done
+fi
 [ "$suites" = all ] && suites=tensor,kernels,sparse_conv,autograd,comac,capi
 jobs=${COMAC_BUILD_JOBS:-2}
 export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 
 # ---- what is missing, from apt ------------------------------------------------------------
 SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-if ! dpkg --print-foreign-architectures | grep -qx "$deb"; then
+if [ -n "$deb" ] && ! dpkg --print-foreign-architectures | grep -qx "$deb"; then
   echo "cross: adding the $deb architecture to dpkg"
   $SUDO dpkg --add-architecture "$deb"
 fi
-pkgs=(cmake ninja-build ccache libeigen3-dev qemu-user "crossbuild-essential-$deb"
-      "libpng-dev:$deb" "zlib1g-dev:$deb" "libgtest-dev:$deb")
+if [ -n "$deb" ]; then
+  pkgs=(cmake ninja-build ccache libeigen3-dev qemu-user "crossbuild-essential-$deb"
+        "libpng-dev:$deb" "zlib1g-dev:$deb" "libgtest-dev:$deb")
+else  # no multiarch packages: the cross compiler, and GoogleTest's sources to build it with
+  pkgs=(cmake ninja-build ccache libeigen3-dev qemu-user "g++-$triple" libgtest-dev)
+fi
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -48,9 +66,20 @@ fi
 
 # ---- configure and build --------------------------------------------------------------------
 build=build-$target
+extra=()
+if [ -z "$deb" ]; then  # GoogleTest for the target, from the host's sources, once
+  gtest=$PWD/$build/googletest
+  if [ ! -f "$gtest/lib/cmake/GTest/GTestConfig.cmake" ]; then
+    cmake -S /usr/src/googletest -B "$build/googletest-build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+          -DCMAKE_TOOLCHAIN_FILE="$PWD/cmake/toolchains/$triple.cmake" -DBUILD_GMOCK=OFF \
+          -DCMAKE_INSTALL_PREFIX="$gtest" >/dev/null
+    cmake --build "$build/googletest-build" -j"$jobs" --target install >/dev/null
+  fi
+  extra=(-DCOMAC_TEST_SCOPE=kernels -DGTest_DIR="$gtest/lib/cmake/GTest")
+fi
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
       -DCMAKE_TOOLCHAIN_FILE="cmake/toolchains/$triple.cmake" -DCOMAC_NATIVE=OFF -DCOMAC_MARCH="${COMAC_MARCH:-}" \
-      -DCOMAC_WITH_SIM=OFF -DCOMAC_WITH_LAME=OFF -DCOMAC_BUILD_BENCH=OFF >/dev/null
+      -DCOMAC_WITH_SIM=OFF -DCOMAC_WITH_LAME=OFF -DCOMAC_BUILD_BENCH=OFF "${extra[@]}" >/dev/null
 targets=() labels=()
 IFS=, read -ra wanted <<<"$suites"
 for s in "${wanted[@]}"; do

@@ -112,7 +112,7 @@ int cmd_soak(int argc, char** argv) {
       const int64_t news0 = new_calls();
       const uint64_t blocks0 = StoragePool::global().stats().os_allocations;
       m.reset();  // the old method's tensors go back to the pool before the new one takes its own
-      m = build(1 + 1000003 * static_cast<uint64_t>(++rebuilds));
+      m = build(methods::rebuild_seed(1, ++rebuilds));
       resets.push_back(i + 1);
       drift.guard().restart();
       std::printf("  %s: reset %s to the source model after frame %lld\n",

@@ -10,6 +10,7 @@
 #include "comac/cli/adapt_common.h"
 #include "comac/cli/progress.h"
 #include "comac/methods/method.h"
+#include "comac/methods/runner/periodic_reset.h"
 #include "comac/methods/run_settings.h"
 #include "tensor/error.h"
 
@@ -124,7 +125,9 @@ methods::RunResult run_with_progress(
     }
   }
   opt.log = [](const std::string& msg) { std::printf("%s\n", msg.c_str()); };
-  const auto rebuild = [&]() { return methods::make_method(method, source, settings, seed + 1000003 * ++rebuilds); };
+  const auto rebuild = [&]() {
+    return methods::make_method(method, source, settings, methods::rebuild_seed(seed, ++rebuilds));
+  };
   if (run.collapse_guard) opt.rebuild = rebuild;
   if (opt.drift.check_every > 0)
     opt.make_reference = [&]() { return methods::make_method(method, source, settings, seed); };

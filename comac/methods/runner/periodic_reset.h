@@ -15,4 +15,8 @@ inline bool periodic_reset_due(int64_t every, int64_t frames, const std::vector<
   return frames - last >= every;
 }
 
+// The seed of a run's n-th rebuilt method (n >= 1), from the run's seed: comac adapt's guards
+// and comac soak's draw them alike, so a soak's reset gives the method an adapt run's would.
+inline uint64_t rebuild_seed(uint64_t run_seed, int64_t n) { return run_seed + 1000003 * static_cast<uint64_t>(n); }
+
 }  // namespace comac::methods
