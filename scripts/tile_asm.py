@@ -8,16 +8,19 @@ accumulators there.
   scripts/tile_asm.py OBJDUMP OBJECT [FUNCTION_SUBSTRING ...]
 
 Reads AArch64 (fmla vN.4s) and 32-bit ARM NEON (vfma.f32 / vmla.f32 on q registers); x86
-(vfmadd*ps, mulps/addps) too, for a side-by-side look.
+(vfmadd*ps, mulps/addps) too, for a side-by-side look; and RISC-V's scalar fmadd.s (RV64GC has
+no vector unit: there a tile is scalar accumulators in the 32 FP registers).
 """
 import re
 import subprocess
 import sys
 
-VECTOR_FMA = re.compile(r"^(fmla|vfma\.f32|vmla\.f32|vfmadd\d+ps|vfnmadd\d+ps|mulps|vmulps)$")
-STACK = re.compile(r"\[sp\b|\(%rsp\)|\[sp,|\bsp\]")
-# AArch64 b.cond, ARM/Thumb-2 bcond with an optional .n/.w width, cbz/cbnz, x86 jcc.
-BRANCH = re.compile(r"^(b|b\.\w+|b(ne|eq|lt|gt|le|ge|hi|ls|cc|cs|lo|hs|mi|pl)?(\.[nw])?|cbn?z(\.[nw])?|j\w+)$")
+VECTOR_FMA = re.compile(r"^(fmla|vfma\.f32|vmla\.f32|vfmadd\d+ps|vfnmadd\d+ps|mulps|vmulps|fmadd\.s)$")
+STACK = re.compile(r"\[sp\b|\(%rsp\)|\[sp,|\bsp\]|\(sp\)")
+# AArch64 b.cond, ARM/Thumb-2 bcond with an optional .n/.w width, cbz/cbnz, x86 jcc; RISC-V's
+# bltu/bgeu/bnez/beqz/... (its bne, blt, bge are ARM's spellings too).
+BRANCH = re.compile(r"^(b|b\.\w+|b(ne|eq|lt|gt|le|ge|hi|ls|cc|cs|lo|hs|mi|pl)?(\.[nw])?|cbn?z(\.[nw])?|j\w+|"
+                    r"b(ltu|geu|nez|eqz|lez|gez|ltz|gtz|gtu|leu))$")
 
 
 def functions(lines):
