@@ -156,6 +156,12 @@ if(COMAC_TEST_SCOPE STREQUAL "all")
                                         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(SettingsUpFront PROPERTIES LABELS "reliability;cli" TIMEOUT 600)
 endif()
+# comac flops (the roofline's counter) through the binary.
+if(COMAC_TEST_SCOPE STREQUAL "all")
+  add_test(NAME FlopsCli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability/flops_cli.sh $<TARGET_FILE:comac_cli>
+                         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(FlopsCli PROPERTIES LABELS "reliability;cli" TIMEOUT 600)
+endif()
 # comac table through outside engines (GNU parallel, a Slurm array's task bodies) against its
 # own runner, kill and rerun, mixed commits refused; and --seeds against the run files.
 if(COMAC_TEST_SCOPE STREQUAL "all")
