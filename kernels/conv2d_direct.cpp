@@ -33,8 +33,19 @@ constexpr int kP = 24, kCB = 4;
 constexpr int kP = 8, kCB = 8;
 #elif defined(__ARM_NEON)
 constexpr int kP = 8, kCB = 4;
+#elif defined(__riscv) && !defined(__riscv_vector)
+constexpr int kP = 4, kCB = 4;
 #else
 constexpr int kP = 8, kCB = 4;
+#endif
+// The tile's pixel loops: vector lanes (omp simd) where the target has vectors. Scalar RISC-V
+// (RV64GC) has none, and there GCC leaves an omp simd loop rolled, its accumulators in memory:
+// unrolled instead, the 4 x 4 tile's 16 accumulators stay in the 32 FP registers (8 x 4 spilled
+// 13 of them: riscv64-linux-gnu-g++ 12 -O3, scripts/tile_asm.py).
+#if defined(__riscv) && !defined(__riscv_vector)
+#define COMAC_TILE_LANES _Pragma("GCC unroll 16")
+#else
+#define COMAC_TILE_LANES _Pragma("omp simd")
 #endif
 
 // One tile: y[c * ldy + p] for c < cb_valid, p < p_valid, from the padded input rows x
@@ -46,7 +57,7 @@ void tile(float* __restrict y, int64_t ldy, int64_t cb_valid, int64_t p_valid, c
   float acc[kCB][kP];
 #pragma GCC unroll 16
   for (int c = 0; c < kCB; ++c)
-#pragma omp simd
+COMAC_TILE_LANES
     for (int p = 0; p < kP; ++p) acc[c][p] = bias[c];
   for (int64_t ci = 0; ci < Ci; ++ci)
     for (int64_t ky = 0; ky < Kh; ++ky) {
@@ -56,7 +67,7 @@ void tile(float* __restrict y, int64_t ldy, int64_t cb_valid, int64_t p_valid, c
 #pragma GCC unroll 16
         for (int c = 0; c < kCB; ++c) {
           const float wv = wr[kx * kCB + c];
-#pragma omp simd
+COMAC_TILE_LANES
           for (int p = 0; p < kP; ++p) acc[c][p] += wv * xr[kx + p];
         }
       }
@@ -64,7 +75,7 @@ void tile(float* __restrict y, int64_t ldy, int64_t cb_valid, int64_t p_valid, c
   if (cb_valid == kCB && p_valid == kP) {
 #pragma GCC unroll 16
     for (int c = 0; c < kCB; ++c)
-#pragma omp simd
+COMAC_TILE_LANES
       for (int p = 0; p < kP; ++p) y[c * ldy + p] = acc[c][p];
     return;
   }
