@@ -10,6 +10,7 @@
 
 #include "autograd/checkpoint.h"
 #include "comac/cli/args.h"
+#include "comac/cli/export_meta.h"
 #include "comac/data/io/frame_checkpoint.h"
 #include "comac/data/stream.h"
 #include "comac/data/stream_config.h"
@@ -55,11 +56,7 @@ int cmd_export_frame(int argc, char** argv) {
   state.set_meta("export.settings", method->settings().dump(-1));
   state.set_meta("export.seed", std::to_string(seed));
   state.set_meta("export.checkpoint", args.get("checkpoint"));
-  const sparse::VoxelizeOptions& vo = source.preset.net3d.scn.voxelize;  // Net3D's voxels
-  char sc[32];
-  std::snprintf(sc, sizeof sc, "%.9g", static_cast<double>(vo.scale));
-  state.set_meta("export.scale", sc);
-  state.set_meta("export.full_scale", std::to_string(vo.full_scale));
+  put_voxel_meta(state, source.preset);  // Net3D's voxels
 
   ag::Checkpoint fck;
   data::put_frame(fck, "frame", frame);

@@ -7,10 +7,12 @@
 // FlopCounterMode on the PyTorch networks of peers/comac_nets.py).
 #include <cstdio>
 #include <filesystem>
+#include <utility>
 
 #include "autograd/checkpoint.h"
 #include "autograd/tape.h"
 #include "comac/cli/args.h"
+#include "comac/cli/export_meta.h"
 #include "comac/cli/options.h"
 #include "comac/data/io/frame_checkpoint.h"
 #include "comac/data/stream.h"
@@ -39,6 +41,10 @@ json::Value work_json(const work::Work& w) {
 int cmd_flops(int argc, char** argv) {
   Args args = command_args("flops", "FLOPs and bytes of one forward of a preset's 2D and 3D networks on a frame");
   if (!args.parse(argc, argv)) return 0;
+  // The arguments first, before any network is built.
+  const int64_t index = args.get_int("frame");
+  COMAC_CHECK(index >= 0, "comac flops: --frame ", index, " must be >= 0");
+  data::StreamConfig config = data::builtin_stream(args.get("bench"));
   const std::string ckpt = args.get("ckpt");
   // FLOPs depend on the shapes only: a preset's fresh networks count as its trained ones.
   models::SourceModel m = ckpt.empty() ? models::SourceModel::create(models::load_preset(args.get("preset")), 1)
@@ -47,9 +53,7 @@ int cmd_flops(int argc, char** argv) {
   data::StreamOptions opts;           // the size adaptation runs at
   opts.width = m.preset.target_width;
   opts.height = m.preset.target_height;
-  data::Stream stream(data::builtin_stream(args.get("bench")), opts);
-  const int64_t index = args.get_int("frame");
-  COMAC_CHECK(index >= 0, "comac flops: --frame ", index, " must be >= 0");
+  data::Stream stream(std::move(config), opts);
   stream.seek(index);
   data::Frame f;
   COMAC_CHECK(stream.next(f), "comac flops: the ", args.get("bench"), " stream has no frame ", index);
@@ -93,11 +97,7 @@ int cmd_flops(int argc, char** argv) {
     fck.set_meta("export.frame", std::to_string(index));
     fck.save(dir + "/frame.ckpt");
     methods::put_model(nck, "teacher", m);  // the names peers/ reads (as in export-frame's state)
-    const sparse::VoxelizeOptions& vo = m.preset.net3d.scn.voxelize;
-    char sc[32];
-    std::snprintf(sc, sizeof sc, "%.9g", static_cast<double>(vo.scale));
-    nck.set_meta("export.scale", sc);
-    nck.set_meta("export.full_scale", std::to_string(vo.full_scale));
+    put_voxel_meta(nck, m.preset);
     nck.set_meta("export.preset", m.preset.name);
     nck.save(dir + "/nets.ckpt");
     out["export"] = dir;
