@@ -17,3 +17,5 @@ target_link_libraries(bench_sparse_conv PRIVATE absl::flat_hash_map absl::hash t
 foreach(b bench_sparse_conv bench_comac)
   target_compile_definitions(${b} PRIVATE COMAC_SHARED_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
 endforeach()
+# BM_MethodFrame reads the committed source model, checkpoints/embedded/source.ckpt.
+target_compile_definitions(bench_comac PRIVATE COMAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -11,9 +11,12 @@ against PyTorch 2 (oneDNN) and spconv 2 (CPU) at the same shapes.
   voxels): submanifold 3x3x3 at 16 and 64 channels, forward and forward + backward, and the
   kernel-2 stride-2 down / transposed up convs at 16 channels (ours: bench_sparse_conv
   frame:0); spconv's SubMConv3d, SparseConv3d, SparseInverseConv3d.
-- the whole CoMAC frame, embedded preset (ours: BM_ComacFrame/preset:0/threads:2/teacher_jobs:1;
-  torch: peers/reference_frame.py's frame, whose sparse convs are plain torch gather-GEMM-
-  scatter, not spconv: see comac_nets.py).
+- the paper preset's networks whole (--nets-dir): UNetResNet34 at 302 x 480 and UNetSCN on
+  the bench-scan voxels, forward and training step (ours: BM_UNet2D_* net:0, BM_UNetSCN*
+  frame:0; torch: comac_nets.py, its sparse convs plain torch).
+- the whole CoMAC frame, embedded and paper presets (ours: BM_ComacFrame/preset:P/threads:2/
+  teacher_jobs:1/tier:0; torch: peers/reference_frame.py's frame, whose sparse convs are plain
+  torch gather-GEMM-scatter, not spconv: see comac_nets.py).
 The JSON holds every figure, the host (CPU model, ISA flags, load average before and after),
 the library versions, and the ratios ours / theirs.
 """
@@ -192,6 +195,78 @@ def plain_torch_sparse(min_seconds):
     return out
 
 
+def torch_nets(nets_dir, min_seconds):
+    """The paper preset's networks whole, in PyTorch (comac_nets.py, the weights of
+    `comac flops --preset paper --export DIR`), at the shapes of our BM_UNet2D_* net:0 and
+    BM_UNetSCN* frame:0 cases: UNetResNet34 on a random 302 x 480 image read at 20,000 random
+    pixels, forward (no grad, batch statistics) and training step (a Linear(64 -> 10) head, the
+    mean as loss, backward, Adam); UNetSCN on one point at the centre of each bench-scan voxel,
+    forward and step, its rulebooks built once per call (numpy) as ours are (voxelisation and
+    kernel maps inside every iteration), and apart: the forward on rulebooks built beforehand."""
+    import comac_ckpt
+    import comac_nets as nets
+    nck = comac_ckpt.read(os.path.join(nets_dir, "nets.ckpt"))
+    out = {}
+    g = torch.Generator().manual_seed(7)
+    P2 = nets.Params(nck.tensors, "teacher.net2d", grad=True)
+    image = torch.rand(3, 302, 480, generator=g)
+    pixels = np.stack([np.random.default_rng(7).integers(0, 302, 20000),
+                       np.random.default_rng(8).integers(0, 480, 20000)], 1)
+    head = torch.nn.Linear(P2["net.conv1.weight"].shape[0], 10)
+    opt2 = torch.optim.Adam(list(P2.p.values()) + list(head.parameters()), lr=1.25e-5)
+
+    def fwd2():
+        with torch.no_grad():
+            nets.net2d_forward(P2, image, pixels)
+
+    def step2():
+        feats, _ = nets.net2d_forward(P2, image, pixels)
+        head(feats).mean().backward()
+        opt2.step()
+        opt2.zero_grad()
+    out["UNetResNet34_302x480 forward"] = ms(fwd2, min_seconds)
+    out["UNetResNet34_302x480 train step"] = ms(step2, min_seconds)
+    print(f"torch UNetResNet34: fwd {out['UNetResNet34_302x480 forward']['min_ms']:.1f} ms, step "
+          f"{out['UNetResNet34_302x480 train step']['min_ms']:.1f} ms", flush=True)
+
+    P3 = nets.Params(nck.tensors, "teacher.net3d", grad=True)
+    scale, full_scale = float(nck.meta["export.scale"]), int(nck.meta["export.full_scale"])
+    # One point per voxel, voxelised exactly: xMUDA's floor(p scale - min) at the voxels'
+    # centres would floor some k - 1e-5 to k - 1 and merge neighbours, so the voxelisation is
+    # given (our benchmark's frame 0 is the same 20,079 voxels).
+    vox = bench_scan_voxels().astype(np.int64)
+    keys = np.unique(nets.pack(vox - vox.min(0)))
+    pv = np.arange(len(keys), dtype=np.int64)
+    points = np.zeros((len(keys), 4), np.float32)
+    voxelize = nets.voxelize
+    nets.voxelize = lambda *_: (keys, pv)
+    opt3 = torch.optim.Adam(list(P3.p.values()), lr=1e-3)
+    rb = nets.Rulebooks(keys, nets.count_levels(P3))
+
+    def fwd3():
+        with torch.no_grad():
+            nets.net3d_forward(P3, points, scale, full_scale)
+
+    def fwd3_prebuilt():
+        with torch.no_grad():
+            nets.net3d_forward(P3, points, scale, full_scale, rb)
+
+    def step3():
+        _, logits, _ = nets.net3d_forward(P3, points, scale, full_scale)
+        logits.mean().backward()
+        opt3.step()
+        opt3.zero_grad()
+    out["UNetSCN bench-scan voxels"] = int(len(keys))
+    out["UNetSCN forward"] = ms(fwd3, min_seconds)
+    out["UNetSCN forward, rulebooks prebuilt"] = ms(fwd3_prebuilt, min_seconds)
+    out["UNetSCN train step"] = ms(step3, min_seconds)
+    nets.voxelize = voxelize
+    print(f"torch UNetSCN ({len(keys)} voxels): fwd {out['UNetSCN forward']['min_ms']:.1f} ms "
+          f"({out['UNetSCN forward, rulebooks prebuilt']['min_ms']:.1f} on prebuilt rulebooks), step "
+          f"{out['UNetSCN train step']['min_ms']:.1f} ms", flush=True)
+    return out
+
+
 def torch_frame(frame_dir, min_seconds):
     import reference_frame
     fck, sck = reference_frame.load(frame_dir)
@@ -217,7 +292,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results", "peers_torch2.json"))
     ap.add_argument("--min-seconds", type=float, default=0.5)
     ap.add_argument("--frame-dir", default="", help="an export-frame folder for the whole-frame timing")
-    ap.add_argument("--skip", default="", help="comma list of parts to skip: conv2d, sparse, frame")
+    ap.add_argument("--paper-frame-dir", default="", help="an export-frame folder of the paper preset (whole frame)")
+    ap.add_argument("--nets-dir", default="", help="comac flops --preset paper --export DIR: the whole networks")
+    ap.add_argument("--skip", default="", help="comma list of parts to skip: conv2d, sparse, nets, frame")
     a = ap.parse_args()
     torch.set_num_threads(2)
     skip = set(filter(None, a.skip.split(",")))
@@ -251,12 +328,28 @@ def main():
             ref = doc["torch"]["sparse_plain_torch"].get(key)
             if isinstance(ref, dict) and "min_ms" in ref:
                 doc["ratios"][f"sparse {key} (plain torch)"] = t / ref["min_ms"]
-    if "frame" not in skip and a.frame_dir:
-        doc["torch"]["frame_embedded"] = torch_frame(a.frame_dir, a.min_seconds)
-        ours, _ = run_ours(f"{b}/bench_comac", r"BM_ComacFrame/preset:0/threads:2/teacher_jobs:1", 2.0)
-        doc["ours"]["frame"] = ours
+    if "nets" not in skip and a.nets_dir:
+        doc["torch"]["nets"] = torch_nets(a.nets_dir, a.min_seconds)
+        ours, _ = run_ours(f"{b}/bench_comac", r"BM_UNet2D_(Forward|TrainStep)/net:0/threads:2/|"
+                           r"BM_UNetSCN(Forward/frame:0/threads:2/tape:0|TrainStep/frame:0/threads:2)", a.min_seconds)
+        doc["ours"]["nets"] = ours
+        pairs = {"UNetResNet34_302x480 forward": r"BM_UNet2D_Forward/net:0/threads:2/at_points:0",
+                 "UNetResNet34_302x480 train step": r"BM_UNet2D_TrainStep/net:0/threads:2/at_points:0",
+                 "UNetSCN forward": r"BM_UNetSCNForward/frame:0/threads:2/tape:0",
+                 "UNetSCN train step": r"BM_UNetSCNTrainStep/frame:0/threads:2"}
+        for key, pat in pairs.items():
+            for name, t in ours.items():
+                if name.startswith(pat):
+                    doc["ratios"][f"nets {key}"] = t / doc["torch"]["nets"][key]["min_ms"]
+    for preset, frame_dir in (("embedded", a.frame_dir), ("paper", a.paper_frame_dir)):
+        if "frame" in skip or not frame_dir:
+            continue
+        doc["torch"][f"frame_{preset}"] = torch_frame(frame_dir, a.min_seconds)
+        index = 0 if preset == "embedded" else 1
+        ours, _ = run_ours(f"{b}/bench_comac", rf"BM_ComacFrame/preset:{index}/threads:2/teacher_jobs:1/tier:0", 2.0)
+        doc["ours"][f"frame_{preset}"] = ours
         for name, t in ours.items():
-            doc["ratios"]["frame embedded"] = t / doc["torch"]["frame_embedded"]["min_ms"]
+            doc["ratios"][f"frame {preset}"] = t / doc["torch"][f"frame_{preset}"]["min_ms"]
     doc["host"]["loadavg_end"] = os.getloadavg()
     with open(a.out, "w") as f:
         json.dump(doc, f, indent=1)

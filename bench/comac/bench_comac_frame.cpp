@@ -3,7 +3,8 @@
 // and the paper preset, on simulated s2s target frames at the preset's camera size. The
 // networks are freshly initialised (cost does not depend on the weights) with source
 // statistics taken from their own features, so no checkpoint is needed. Each stage of the
-// method's timer is a counter (ms per frame); the frame total is the iteration time.
+// method's timer is a counter (ms per frame), with its GFLOP and GB when it counted work;
+// the frame total is the iteration time.
 // Args: preset (0 embedded, 1 paper), threads, teacher_jobs (below), tier: 0 the paper's
 // learning frame, 1 comac-static (lr 0: forward only, no student loss, backward, Adam or EMA).
 #include <benchmark/benchmark.h>
@@ -12,53 +13,15 @@
 #include <string>
 #include <vector>
 
-#include "comac/data/stream.h"
-#include "comac/data/stream_config.h"
 #include "comac/methods/method.h"
-#include "comac/models/preset.h"
-#include "comac/train/source_stats.h"
+#include "bench/comac/frame_setup.h"
 #include "tensor/threads.h"
 
 using namespace comac;
+using comac::bench::FrameSetup;
+using comac::bench::frame_setup;
+using comac::bench::kFrames;
 
-namespace {
-constexpr int kFrames = 4;  // distinct frames cycled through (a new frame every step)
-
-struct FrameSetup {
-  models::SourceModel source;
-  std::vector<data::Frame> frames;
-};
-
-FrameSetup& frame_setup(int preset_index) {
-  static std::map<int, FrameSetup> cache;
-  auto it = cache.find(preset_index);
-  if (it != cache.end()) return it->second;
-  models::Preset p = models::load_preset(preset_index == 0 ? "embedded" : "paper");
-  data::StreamOptions o;
-  o.width = p.target_width;
-  o.height = p.target_height;
-  o.frames = kFrames;
-  o.classes = p.classes;
-  data::Stream stream(data::builtin_stream(p.classes, "train"), o);
-  FrameSetup s{models::SourceModel::create(p, 1), {}};
-  for (int i = 0; i < kFrames; ++i) {
-    data::Frame f;
-    stream.next(f);
-    s.frames.push_back(std::move(f));
-  }
-  const int64_t k = data::kNumClasses;
-  train::ClassStatsAccumulator a2(k, s.source.net2d->feature_dim()), a3(k, s.source.net3d->feature_dim());
-  s.source.net2d->set_norm_mode(ag::NormMode::BatchStats);
-  s.source.net3d->set_norm_mode(ag::NormMode::BatchStats);
-  for (const data::Frame& f : s.frames) {
-    a2.add(s.source.net2d->forward(f.image, f.pixels).features.value(), f.labels);
-    a3.add(s.source.net3d->forward(f.points).features.value(), f.labels);
-  }
-  s.source.stats2d = a2.finish();
-  s.source.stats3d = a3.finish();
-  return cache.emplace(preset_index, std::move(s)).first->second;
-}
-}  // namespace
 
 static void BM_ComacFrame(benchmark::State& state) {
   set_num_threads(static_cast<int>(state.range(1)));
@@ -80,8 +43,20 @@ static void BM_ComacFrame(benchmark::State& state) {
     ++n;
   }
   const StageTimer& t = method->timer();
-  for (int i = 0; i < t.size(); ++i)
-    state.counters[std::string("ms_") + t.stage(i).name] = t.stage(i).total_ms / static_cast<double>(n);
+  // The roofline's counts per frame (tensor/work_counter.h): each stage's GFLOP and least GB
+  // moved beside its ms, and the frame's sums (bench/roofline_report.py reads them).
+  work::Work frame;
+  const double per = 1e-9 / static_cast<double>(n);
+  for (int i = 0; i < t.size(); ++i) {
+    const StageTimer::Stage& st = t.stage(i);
+    state.counters[std::string("ms_") + st.name] = st.total_ms / static_cast<double>(n);
+    if (st.work.flops == 0) continue;
+    state.counters[std::string("gflop_") + st.name] = static_cast<double>(st.work.flops) * per;
+    state.counters[std::string("gbyte_") + st.name] = static_cast<double>(st.work.bytes) * per;
+    frame += st.work;
+  }
+  state.counters["gflop_frame"] = static_cast<double>(frame.flops) * per;
+  state.counters["gbyte_frame"] = static_cast<double>(frame.bytes) * per;
   state.counters["points"] = static_cast<double>(s.frames[0].num_points());
   state.SetLabel(s.source.preset.name);
 }

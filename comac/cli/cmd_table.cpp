@@ -4,6 +4,7 @@
 // with its own results file; they run here (--jobs N, pinned), or elsewhere from the plan
 // file (--plan: GNU parallel, --slurm: a Slurm array), and the table is built from whatever
 // results are collected (table_collect.h), so an interrupted table resumes where it stopped.
+#include <optional>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 
 #include "comac/cli/adapt_common.h"
 #include "comac/cli/args.h"
+#include "comac/cli/cost_bench.h"
 #include "comac/cli/options.h"
 #include "comac/cli/job_pool.h"
 #include "comac/cli/run_args.h"
@@ -67,6 +69,31 @@ void write_missing(const Plan& plan, const Collection& c, const std::string& com
     std::printf("  line %zu: %s\n", i + 1, plan.runs[i].key().c_str());
   }
   comac::write_file_atomic(path, plan_text(rest, comac));
+}
+
+// --cost-bench read and checked against the plan before a run starts or a file is written: an
+// entry for every forward method at the runs' thread count, and no --set (the benchmark times
+// the preset's settings).
+CostBench checked_cost_bench(const std::string& path, int threads, const Plan& plan) {
+  COMAC_CHECK(plan.request.set.empty(), "comac table: --cost-bench times the methods at the preset's settings; "
+              "with --set '", plan.request.set, "' its ms/frame would be another method's");
+  CostBench cb = read_cost_bench(path, threads);
+  for (const PlannedRun& r : plan.runs)
+    if (!r.reverse && !r.ablation && !r.reference) (void)cost_bench_ms(cb, r.method);
+  return cb;
+}
+// The one thread count the collected runs used (--cost-bench must match it).
+int runs_threads(const Collection& c) {
+  int threads = 0;
+  for (const json::Value& d : c.docs) {
+    if (d.is_null() || !d.has("threads")) continue;
+    const int t = static_cast<int>(d.at("threads").as_int("threads"));
+    COMAC_CHECK(threads == 0 || t == threads, "comac table --cost-bench: the collected runs used ", threads,
+                " and ", t, " threads; the benchmark's figures are for one thread count");
+    threads = t;
+  }
+  COMAC_CHECK(threads > 0, "comac table --cost-bench: no collected run records its thread count");
+  return threads;
 }
 
 void print_notes(const char* what, const std::vector<std::string>& notes) {
@@ -152,11 +179,13 @@ int cmd_table(int argc, char** argv) {
     return 0;
   }
 
-  // 3. The runs, here, unless collecting what ran elsewhere.
+  // 3. The runs, here, unless collecting what ran elsewhere; --cost-bench checked first.
+  std::optional<CostBench> cost;
   if (!collect) {
     const int jobs = static_cast<int>(args.get_int("jobs"));
     const int cores = static_cast<int>(std::max<long>(1, ::sysconf(_SC_NPROCESSORS_ONLN)));
     const int threads = args.has("threads") ? static_cast<int>(args.get_int("threads")) : std::max(1, cores / jobs);
+    if (args.has("cost-bench")) cost = checked_cost_bench(args.get("cost-bench"), threads, plan);
     run_locally(plan, jobs, threads);
   }
 
@@ -176,6 +205,8 @@ int cmd_table(int argc, char** argv) {
   ctx.command_line = command_line(argc, argv, "comac table");
   ctx.folders = folders;
   ctx.allow_mixed = args.flag_set("allow-mixed");
+  if (collect && args.has("cost-bench")) cost = checked_cost_bench(args.get("cost-bench"), runs_threads(c), plan);
+  if (cost) ctx.cost = &*cost;
   write_table_report(plan, c, ctx);
   write_missing(plan, c, args.get("comac"), out + "/missing.plan");
   std::printf("\nwrote %s/README.md, results.json, per-benchmark CSV and plots (%zu of %zu runs, from %s)\n",

@@ -138,6 +138,8 @@ const Row kRows[] = {
      "write a Slurm array job FILE.sbatch running the plan (with --plan FILE, else beside it), and stop"},
     {"table", V, "comac", "build/bin/comac", "how the plan's lines call comac, from where they run"},
     {"table", L, "collect", "", "build the table from the results in these folders (runs nothing)"},
+    {"table", V, "cost-bench", "",
+     "the cost-gain picture's ms/frame from this Google Benchmark JSON of bench_comac's BM_MethodFrame (every method timed side by side on one host) instead of each run's wall clock"},
     {"table", F, "allow-mixed", "", "count results of another commit, checkpoint, settings or build (the table says so)"},
     {"table", F, "no-rev", "", "skip the reversed rows (TENT, MMTTA-rs and CoMAC rev in the paper; Latte and comac-static rev beyond it)"},
     {"table", F, "ablations", "", "add the ablation and sensitivity variants of CoMAC (Fig. 3, Table 3) on s2s"},

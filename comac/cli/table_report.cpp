@@ -87,14 +87,16 @@ void write_plot(const std::string& out, const std::string& bench, const std::vec
 }
 // Gain over Source against ms/frame, one disc per forward row (size: peak MB), the Pareto
 // front joined; <bench>_cost_gain.png and the CSV behind it. False when there is no Source row.
+// With a cost bench the x axis is its ms/frame per method, the discs still the runs' peak MB.
 bool write_cost_gain(const std::string& out, const std::string& bench, const std::vector<eval::TableRow>& rows,
-                     const std::vector<const PlannedRun*>& runs, const std::string& host) {
+                     const std::vector<const PlannedRun*>& runs, const std::string& host, const CostBench* cost) {
   std::vector<eval::TableRow> fwd;
   size_t source = rows.size();
   for (size_t i = 0; i < rows.size(); ++i) {
     if (runs[i]->reverse) continue;
     if (runs[i]->method == "source" && source == rows.size()) source = fwd.size();
     fwd.push_back(rows[i]);
+    if (cost) fwd.back().ms_per_frame = cost_bench_ms(*cost, runs[i]->method);
   }
   if (source == rows.size()) return false;
   const std::vector<eval::CostGainPoint> pts = eval::cost_gain_points(fwd, source);
@@ -102,7 +104,7 @@ bool write_cost_gain(const std::string& out, const std::string& bench, const std
   comac::write_file_atomic(out + "/" + bench + "_cost_gain.csv", eval::cost_gain_csv(pts, front));
   eval::ScatterChart c;
   c.title = bench + ": gain over source vs cost";
-  c.subtitle = "measured on " + host + ", reversed rows left out";
+  c.subtitle = "ms/frame: " + (cost ? cost->host : host) + "; reversed rows left out";
   c.x_label = "ms/frame";
   c.y_label = "xM avg mIoU gain over source (points)";
   c.size_label = "peak MB";
@@ -228,9 +230,11 @@ void write_table_report(const Plan& plan, const Collection& col, const ReportCon
       if (!abl) {  // mIoU over time of every forward row
         write_plot(ctx.out, b, rows);
         md += "![mIoU over time, " + b + "](" + b + "_miou.png)\n\n";
-        if (write_cost_gain(ctx.out, b, rows, row_runs, host_label(col)))
+        if (write_cost_gain(ctx.out, b, rows, row_runs, host_label(col), ctx.cost))
           md += "![gain over Source against cost, " + b + "](" + b + "_cost_gain.png) (points: " + b +
-                "_cost_gain.csv; reversed rows left out)\n\n";
+                "_cost_gain.csv; reversed rows left out; ms/frame " +
+                (ctx.cost ? "from " + ctx.cost->host + ", not the runs' own" : "the runs' own wall clock") +
+                ")\n\n";
       }
     }
   }

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "comac/cli/cost_bench.h"
 #include "comac/cli/table_collect.h"
 #include "comac/cli/table_plan.h"
 
@@ -17,6 +18,7 @@ struct ReportContext {
   std::string command_line;  // as typed
   std::vector<std::string> folders;  // where the results were collected from
   bool allow_mixed = false;
+  const CostBench* cost = nullptr;  // --cost-bench: the cost-gain picture's ms/frame, else the runs'
 };
 
 void write_table_report(const Plan& plan, const Collection& collection, const ReportContext& ctx);
