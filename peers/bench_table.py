@@ -42,13 +42,28 @@ def main(path):
                   f"| {key} | {o:.3f} | {cell(s)} | - | ", end="")
             print(f"{cell(p)} | {o / p['min_ms']:.3f} |" if "min_ms" in p else f"{cell(p)} | - |")
         print()
-    if "frame_embedded" in d["torch"]:
-        o = next(iter(d["ours"]["frame"].values()))
-        t = d["torch"]["frame_embedded"]["min_ms"]
-        print("| whole CoMAC frame, embedded | ours | PyTorch reference (plain-torch sparse convs) | ratio |\n"
+    nets, onets = d["torch"].get("nets", {}), d["ours"].get("nets", {})
+    if nets:
+        print(f"| paper preset's network, whole | ours | PyTorch (comac_nets.py) | ours / torch |\n|---|---|---|---|")
+        pats = {"UNetResNet34_302x480 forward": "BM_UNet2D_Forward/net:0/threads:2/at_points:0",
+                "UNetResNet34_302x480 train step": "BM_UNet2D_TrainStep/net:0/threads:2/at_points:0",
+                "UNetSCN forward": "BM_UNetSCNForward/frame:0/threads:2/tape:0",
+                "UNetSCN train step": "BM_UNetSCNTrainStep/frame:0/threads:2"}
+        for key, pat in pats.items():
+            o = next((v for k, v in onets.items() if k.startswith(pat)), None)
+            t = nets[key]["min_ms"]
+            print(f"| {key} | {o:.1f} | {t:.1f} | {o / t:.2f} |" if o else f"| {key} | - | {t:.1f} | - |")
+        if "UNetSCN forward, rulebooks prebuilt" in nets:
+            print(f"| UNetSCN forward, torch's rulebooks built beforehand | - | "
+                  f"{nets['UNetSCN forward, rulebooks prebuilt']['min_ms']:.1f} | - |")
+        print()
+    frames = [(p, d["torch"][f"frame_{p}"]["min_ms"]) for p in ("embedded", "paper") if f"frame_{p}" in d["torch"]]
+    if frames:
+        print("| whole CoMAC frame, s2s frame 0 | ours | PyTorch reference (plain-torch sparse convs) | ratio |\n"
               "|---|---|---|---|")
-        print(f"| s2s frame 0 | {o:.1f} | {t:.1f} | {o / t:.3f} |")
-
+        for p, t in frames:
+            o = next(iter(d["ours"].get(f"frame_{p}", d["ours"].get("frame", {})).values()))
+            print(f"| {p} | {o:.1f} | {t:.1f} | {o / t:.3f} |")
 
 if __name__ == "__main__":
     main(sys.argv[1])
