@@ -40,7 +40,6 @@ sys.path.insert(0, os.path.join(ROOT, "bench", "compare"))
 sys.path.insert(0, HERE)
 import conv2d_torch  # noqa: E402  (the layer list and case builder shared with the Debian 1.13 comparison)
 
-EMBEDDED_STEM = ("emb_conv1", 3, 16, 7, 1, 160, 240, False)
 
 
 def host():
@@ -77,8 +76,8 @@ def ms(fn, min_seconds, min_runs=3):
 
 def torch_conv2d(min_seconds):
     out = {}
-    cases = [("conv", s) for s in conv2d_torch.CONV_LAYERS + [EMBEDDED_STEM]] + \
-            [("convt", s) for s in conv2d_torch.CONVT_LAYERS]
+    cases = [("conv", s) for s in conv2d_torch.CONV_LAYERS + conv2d_torch.EMBEDDED_CONV_LAYERS] + \
+            [("convt", s) for s in conv2d_torch.CONVT_LAYERS + conv2d_torch.EMBEDDED_CONVT_LAYERS]
     for kind, spec in cases:
         if kind == "conv":
             name = conv2d_torch.conv_name(*spec[:7])
@@ -302,10 +301,11 @@ def main():
     b = os.path.join(a.build, "bin")
     if "conv2d" not in skip:
         doc["torch"]["conv2d"] = torch_conv2d(a.min_seconds)
-        ours, ctx = run_ours(f"{b}/bench_kernels", r"BM_Conv(2d|Transpose2d)(Forward|ForwardBackward)/.*/threads:2",
+        ours, ctx = run_ours(f"{b}/bench_kernels",
+                             r"BM_Conv(2d|Transpose2d)(Forward|ForwardBackward|InputGrad|WeightGrad)/.*/threads:2",
                              a.min_seconds)
         doc["ours"]["conv2d"], doc["ours"]["context"] = ours, ctx
-        pat = re.compile(r"BM_(?:Conv2d|ConvTranspose2d)(Forward|ForwardBackward)/(.+)/threads:2")
+        pat = re.compile(r"BM_(?:Conv2d|ConvTranspose2d)(Forward|ForwardBackward|InputGrad|WeightGrad)/(.+)/threads:2")
         for name, t in ours.items():
             m = pat.match(name)
             if m and m.group(2) in doc["torch"]["conv2d"]:

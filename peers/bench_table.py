@@ -18,14 +18,17 @@ def main(path):
     ours = d["ours"].get("conv2d", {})
     if conv:
         print("| conv2d shape | fwd ours | fwd torch | ratio | fwd+bwd ours | fwd+bwd torch | ratio | "
-              "torch input grad | torch weight grad |\n|---|---|---|---|---|---|---|---|---|")
+              "input grad ours / torch (ratio) | weight grad ours / torch (ratio) |\n|---|---|---|---|---|---|---|---|---|")
         for name, t in conv.items():
             row = [name]
             for p in ("Forward", "ForwardBackward"):
                 o = next((v for k, v in ours.items()
                           if re.match(rf"BM_Conv(2d|Transpose2d){p}/{re.escape(name)}/threads:2", k)), None)
                 row += [f"{o:.2f}" if o else "-", f"{t[p]['min_ms']:.2f}", f"{o / t[p]['min_ms']:.2f}" if o else "-"]
-            row += [f"{t[k]['min_ms']:.2f}" if k in t else "-" for k in ("InputGrad", "WeightGrad")]
+            for k in ("InputGrad", "WeightGrad"):  # ours / torch where both have it, else torch's alone
+                o = next((v for kk, v in ours.items() if re.match(rf"BM_Conv2d{k}/{re.escape(name)}/threads:2", kk)), None)
+                row += [(f"{o:.2f} / {t[k]['min_ms']:.2f} ({o / t[k]['min_ms']:.2f})" if o else f"{t[k]['min_ms']:.2f}")
+                        if k in t else "-"]
             print("| " + " | ".join(row) + " |")
         print()
     sp, pt, osp = d["torch"].get("sparse", {}), d["torch"].get("sparse_plain_torch", {}), d["ours"].get("sparse", {})

@@ -43,12 +43,37 @@ CONV_LAYERS = [
     ("dec_level1", 128, 64, 3, 1, 152, 240, True),
     ("dec_level0", 128, 64, 3, 1, 304, 480, True),
 ]
+# The embedded preset's narrow net (widths 16-128, one block a stage) on its padded 160 x 240
+# image, as in bench_conv2d.cpp (bench_peers.py times them; main() below keeps the paper's).
+EMBEDDED_CONV_LAYERS = [
+    ("emb_conv1", 3, 16, 7, 1, 160, 240, False),
+    ("emb_layer1", 16, 16, 3, 1, 80, 120, False),
+    ("emb_layer2_down3x3", 16, 32, 3, 2, 80, 120, False),
+    ("emb_layer2_down1x1", 16, 32, 1, 2, 80, 120, False),
+    ("emb_layer2", 32, 32, 3, 1, 40, 60, False),
+    ("emb_layer3_down3x3", 32, 64, 3, 2, 40, 60, False),
+    ("emb_layer3_down1x1", 32, 64, 1, 2, 40, 60, False),
+    ("emb_layer3", 64, 64, 3, 1, 20, 30, False),
+    ("emb_layer4_down3x3", 64, 128, 3, 2, 20, 30, False),
+    ("emb_layer4_down1x1", 64, 128, 1, 2, 20, 30, False),
+    ("emb_layer4", 128, 128, 3, 1, 10, 15, False),
+    ("emb_dec_level3", 128, 64, 3, 1, 20, 30, True),
+    ("emb_dec_level2", 64, 32, 3, 1, 40, 60, True),
+    ("emb_dec_level1", 32, 16, 3, 1, 80, 120, True),
+    ("emb_dec_level0", 32, 16, 3, 1, 160, 240, True),
+]
 # (role, ci, co, h, w): ConvTranspose2d 2x2 stride 2, with bias, input h x w.
 CONVT_LAYERS = [
     ("dec_up3", 512, 256, 19, 30),
     ("dec_up2", 256, 128, 38, 60),
     ("dec_up1", 128, 64, 76, 120),
     ("dec_up0", 64, 64, 152, 240),
+]
+EMBEDDED_CONVT_LAYERS = [
+    ("emb_dec_up3", 128, 64, 10, 15),
+    ("emb_dec_up2", 64, 32, 20, 30),
+    ("emb_dec_up1", 32, 16, 40, 60),
+    ("emb_dec_up0", 16, 16, 80, 120),
 ]
 
 

@@ -1,7 +1,8 @@
 // conv2d and conv_transpose2d (2x2 stride 2) at every distinct layer shape of xMUDA's
-// UNetResNet34 on a 480x302 image, batch 1, at 1 and 2 threads. Counters: FLOP/s (2 per
+// UNetResNet34 on a 480x302 image and of the embedded preset's narrow net on its 240x151
+// image, batch 1, at 1 and 2 threads; conv2d also each gradient alone. Counters: FLOP/s (2 per
 // multiply-add; forward+backward counts the forward, the input gradient and the weight
-// gradient), the thread count, and page_faults per iteration. Buffers are allocated and
+// gradient, a gradient alone its own), the thread count, and page_faults per iteration. Buffers are allocated and
 // touched once before the timed loop, and kernel scratch comes from the per-thread arenas,
 // which keep their pages: the loop shows the steady state (page_faults ~ 0 after the first
 // iteration grew the arenas).
@@ -14,6 +15,7 @@
 #include <sys/resource.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kernels/conv2d.h"
@@ -49,8 +51,23 @@ const std::vector<ConvLayer> kConvLayers = {
     {"dec_level2", 256, 128, 3, 1, 76, 120, true},
     {"dec_level1", 128, 64, 3, 1, 152, 240, true},
     {"dec_level0", 128, 64, 3, 1, 304, 480, true},
-    // the embedded preset's stem: 3 -> 16 channels at the padded 160x240 target image
+    // The embedded preset's net (widths 16-128, one block a stage) on its padded 160x240
+    // target image: the stem, the encoder after the max-pool at 80x120, the decoder.
     {"emb_conv1", 3, 16, 7, 1, 160, 240, false},
+    {"emb_layer1", 16, 16, 3, 1, 80, 120, false},
+    {"emb_layer2_down3x3", 16, 32, 3, 2, 80, 120, false},
+    {"emb_layer2_down1x1", 16, 32, 1, 2, 80, 120, false},
+    {"emb_layer2", 32, 32, 3, 1, 40, 60, false},
+    {"emb_layer3_down3x3", 32, 64, 3, 2, 40, 60, false},
+    {"emb_layer3_down1x1", 32, 64, 1, 2, 40, 60, false},
+    {"emb_layer3", 64, 64, 3, 1, 20, 30, false},
+    {"emb_layer4_down3x3", 64, 128, 3, 2, 20, 30, false},
+    {"emb_layer4_down1x1", 64, 128, 1, 2, 20, 30, false},
+    {"emb_layer4", 128, 128, 3, 1, 10, 15, false},
+    {"emb_dec_level3", 128, 64, 3, 1, 20, 30, true},
+    {"emb_dec_level2", 64, 32, 3, 1, 40, 60, true},
+    {"emb_dec_level1", 32, 16, 3, 1, 80, 120, true},
+    {"emb_dec_level0", 32, 16, 3, 1, 160, 240, true},
 };
 
 struct ConvTLayer {
@@ -62,6 +79,10 @@ const std::vector<ConvTLayer> kConvTLayers = {
     {"dec_up2", 256, 128, 38, 60},
     {"dec_up1", 128, 64, 76, 120},
     {"dec_up0", 64, 64, 152, 240},
+    {"emb_dec_up3", 128, 64, 10, 15},
+    {"emb_dec_up2", 64, 32, 20, 30},
+    {"emb_dec_up1", 32, 16, 40, 60},
+    {"emb_dec_up0", 16, 16, 80, 120},
 };
 
 Tensor filled(const Shape& s, Rng& rng) {
@@ -90,7 +111,11 @@ void set_counters(benchmark::State& state, double flops, int threads, double fau
   state.counters["page_faults"] = benchmark::Counter(minor_faults() - faults0, benchmark::Counter::kAvgIterations);
 }
 
-void run_conv(benchmark::State& state, const ConvLayer& l, int threads, bool backward) {
+// What a conv benchmark times: the forward, the forward and both gradients, or one gradient
+// alone (PyTorch's autograd.grad of one input on a kept graph is the same work).
+enum class Pass { Forward, ForwardBackward, InputGrad, WeightGrad };
+
+void run_conv(benchmark::State& state, const ConvLayer& l, int threads, Pass pass) {
   set_num_threads(threads);
   const Conv2dShape s = shape_of(l);
   Rng rng(1);
@@ -100,17 +125,19 @@ void run_conv(benchmark::State& state, const ConvLayer& l, int threads, bool bac
   Tensor db = Tensor::zeros({s.Co});
   const float* bias = l.bias ? b.data() : nullptr;
   float* dbias = l.bias ? db.data() : nullptr;
+  const bool fwd = pass == Pass::Forward || pass == Pass::ForwardBackward;
+  const bool din = pass == Pass::ForwardBackward || pass == Pass::InputGrad;
+  const bool dwt = pass == Pass::ForwardBackward || pass == Pass::WeightGrad;
   const double faults0 = minor_faults();
   for (auto _ : state) {
-    conv2d_forward(y.data(), {.x = x.data()}, w.data(), bias, s);
-    if (backward) {
-      conv2d_backward_input({.x = dx.data()}, dy.data(), w.data(), {}, s);
-      conv2d_backward_weight(dw.data(), dbias, dy.data(), {.x = x.data()}, s);
-    }
+    if (fwd) conv2d_forward(y.data(), {.x = x.data()}, w.data(), bias, s);
+    if (din) conv2d_backward_input({.x = dx.data()}, dy.data(), w.data(), {}, s);
+    if (dwt) conv2d_backward_weight(dw.data(), dbias, dy.data(), {.x = x.data()}, s);
     benchmark::DoNotOptimize(y.data());
+    benchmark::DoNotOptimize(dx.data());
     benchmark::DoNotOptimize(dw.data());
   }
-  set_counters(state, s.flops() * (backward ? 3.0 : 1.0), threads, faults0);
+  set_counters(state, s.flops() * (fwd + din + dwt), threads, faults0);
 }
 
 void run_convt(benchmark::State& state, const ConvTLayer& l, int threads, bool backward) {
@@ -143,20 +170,26 @@ std::string convt_name(const ConvTLayer& l) {
          std::to_string(l.h) + "x" + std::to_string(l.w) + "_" + l.role;
 }
 
-// Names: BM_Conv2d{Forward,ForwardBackward}/<k>x<k>_<ci>to<co>_s<stride>_<input NCHW>_<role>/threads:<t>.
+// Names: BM_Conv2d{Forward,ForwardBackward,InputGrad,WeightGrad}/<k>x<k>_<ci>to<co>_s<stride>_
+// <input NCHW>_<role>/threads:<t>; BM_ConvTranspose2d{Forward,ForwardBackward}/...
 const bool kRegistered = [] {
-  for (bool bwd : {false, true}) {
-    const std::string pass = bwd ? "ForwardBackward/" : "Forward/";
+  const std::pair<Pass, const char*> passes[] = {{Pass::Forward, "Forward/"},
+                                                 {Pass::ForwardBackward, "ForwardBackward/"},
+                                                 {Pass::InputGrad, "InputGrad/"},
+                                                 {Pass::WeightGrad, "WeightGrad/"}};
+  for (const auto& [pass, name] : passes) {
     for (const ConvLayer& l : kConvLayers)
       for (int t : {1, 2})
-        benchmark::RegisterBenchmark(("BM_Conv2d" + pass + conv_name(l) + "/threads:" + std::to_string(t)).c_str(),
-                                     [l, t, bwd](benchmark::State& st) { run_conv(st, l, t, bwd); })
+        benchmark::RegisterBenchmark(("BM_Conv2d" + std::string(name) + conv_name(l) + "/threads:" + std::to_string(t)).c_str(),
+                                     [l, t, pass](benchmark::State& st) { run_conv(st, l, t, pass); })
             ->UseRealTime()
             ->Unit(benchmark::kMillisecond);
+    if (pass == Pass::InputGrad || pass == Pass::WeightGrad) continue;
+    const bool bwd = pass == Pass::ForwardBackward;
     for (const ConvTLayer& l : kConvTLayers)
       for (int t : {1, 2})
         benchmark::RegisterBenchmark(
-            ("BM_ConvTranspose2d" + pass + convt_name(l) + "/threads:" + std::to_string(t)).c_str(),
+            ("BM_ConvTranspose2d" + std::string(name) + convt_name(l) + "/threads:" + std::to_string(t)).c_str(),
             [l, t, bwd](benchmark::State& st) { run_convt(st, l, t, bwd); })
             ->UseRealTime()
             ->Unit(benchmark::kMillisecond);
