@@ -45,8 +45,8 @@ std::string read(const std::string& path) {
   return s.str();
 }
 
-TEST(TableReportCostGain, CsvPictureAndMarkedRows) {
-  const std::string dir = test::temp_dir("report-cost-gain");
+// Source, ETA and CoMAC on s2s, forward rows only, over a stand-in checkpoint in `dir`.
+Plan three_row_plan(const std::string& dir) {
   std::ofstream(dir + "/source.ckpt") << "stand-in checkpoint";
   PlanRequest q;
   q.benches = {"s2s"};
@@ -54,7 +54,12 @@ TEST(TableReportCostGain, CsvPictureAndMarkedRows) {
   q.checkpoints["s2s"] = dir + "/source.ckpt";
   q.frames = 2;
   q.reversed_rows = false;
-  const Plan plan = make_plan(q, dir + "/runs");
+  return make_plan(q, dir + "/runs");
+}
+
+TEST(TableReportCostGain, CsvPictureAndMarkedRows) {
+  const std::string dir = test::temp_dir("report-cost-gain");
+  const Plan plan = three_row_plan(dir);
   ASSERT_EQ(plan.runs.size(), 3u);
   Collection c;
   c.files = {"a", "b", "c"};
@@ -105,14 +110,8 @@ std::string write_bench(const std::string& dir, const std::vector<json::Value>& 
 
 TEST(TableReportCostGain, CostBenchGivesTheMsPerFrame) {
   const std::string dir = test::temp_dir("report-cost-bench");
-  std::ofstream(dir + "/source.ckpt") << "stand-in checkpoint";
-  PlanRequest q;
-  q.benches = {"s2s"};
-  q.methods = {"source", "eta", "comac"};
-  q.checkpoints["s2s"] = dir + "/source.ckpt";
-  q.frames = 2;
-  q.reversed_rows = false;
-  const Plan plan = make_plan(q, dir + "/runs");
+  const Plan plan = three_row_plan(dir);
+  ASSERT_EQ(plan.runs.size(), 3u);
   Collection c;
   c.files = {"a", "b", "c"};
   c.docs = {result(plan.runs[0], 20, 30, 55), result(plan.runs[1], 21.25, 50, 84), result(plan.runs[2], 21, 140, 100)};
